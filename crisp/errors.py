@@ -61,3 +61,19 @@ def close_matches(name: str, known: list[str] | tuple[str, ...], n: int = 5) -> 
     import difflib
 
     return difflib.get_close_matches(name, list(known), n=n, cutoff=0.5)
+
+
+class TransientModelError(ModelCallError):
+    """A model call failed in a way that may pass on retry (timeout, rate limit, 5xx).
+
+    Raised once a client's own retries are used up, and by ScriptedVLM's injected faults.
+
+    Attributes:
+        kind: "timeout", "rate_limit", "server_error" or "connection".
+        retry_after: seconds the provider asked to wait, if it said.
+    """
+
+    def __init__(self, message: str, *, kind: str = "", retry_after: float | None = None) -> None:
+        super().__init__(message)
+        self.kind = kind
+        self.retry_after = retry_after
