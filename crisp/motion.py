@@ -1,0 +1,769 @@
+"""Plans and motion programs: what the robot does, step by step, in joint values.
+
+A :class:`Plan` is the Robot Behavior Generator's output (paper §III-B): an action
+text and timed step descriptions. A :class:`MotionProgram` is the Joint Code
+Generator's output (§III-C): for every step k the joint commands
+C_k = {(j*, v*), ...} plus optional oscillations (waves, nods) about those targets.
+Checking a program against a robot (unknown joints, limits) is
+:meth:`MotionProgram.validate`; :func:`step_motion_schema` gives the JSON Schema of
+one step's reply, generated from the same records.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import tempfile
+from collections.abc import Iterator, Mapping
+from typing import Any
+
+import attrs
+
+from crisp.errors import ProgramError, close_matches
+
+TIME_TOL = 1e-9
+"""Seconds by which one step may start before the previous one ends (rounding)."""
+
+MAX_OSCILLATION_HZ = 5.0
+"""Fastest oscillation :meth:`MotionProgram.validate` accepts (social gestures are 0.5-3 Hz)."""
+
+
+def fmt(x: float) -> str:
+    """A number for a message: ``1.0``, ``0.5``, ``0.333333``."""
+    return repr(round(float(x), 6))
+
+
+def as_number(value: Any, what: str) -> float:
+    """``value`` as a finite float, or a ProgramError that names ``what``."""
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise ProgramError(f"{what} must be a number, got {value!r} ({type(value).__name__})")
+    out = float(value)
+    if not math.isfinite(out):
+        raise ProgramError(f"{what} must be a finite number, got {value!r}")
+    return out
+
+
+def as_index(value: Any, what: str) -> int:
+    """``value`` as a step number >= 1 (integral floats such as ``2.0`` accepted)."""
+    if isinstance(value, float) and value.is_integer():
+        value = int(value)
+    if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+        raise ProgramError(f"{what} must be a whole number >= 1, got {value!r}")
+    return value
+
+
+def _where(inst: Any) -> str:
+    k = getattr(inst, "index", None) or getattr(inst, "step", None)
+    return f"step {k}" if k is not None else "step"
+
+
+def _seconds(value: Any, inst: Any, field: attrs.Attribute) -> float:
+    return as_number(value, f"{_where(inst)}: {field.name} time (s)")
+
+
+SECONDS = attrs.Converter(_seconds, takes_self=True, takes_field=True)
+
+
+def check_span(k: int, start: float, end: float) -> None:
+    """Reject a step that starts before 0 or does not end after it starts."""
+    if start < 0:
+        raise ProgramError(
+            f"step {k} starts at {fmt(start)} s; times are seconds from the start, 0 or later"
+        )
+    if end < start:
+        raise ProgramError(f"step {k} ends ({fmt(end)} s) before it starts ({fmt(start)} s)")
+    if end == start:
+        raise ProgramError(
+            f"step {k} has no duration (starts and ends at {fmt(start)} s); "
+            "give it an end time after its start"
+        )
+
+
+def check_timeline(spans: list[tuple[int, float, float]], what: str) -> None:
+    """Steps numbered 1..n in order, none overlapping the previous one (gaps allowed)."""
+    if not spans:
+        raise ProgramError(f"{what} has no steps")
+    n = len(spans)
+    for pos, (k, _, _) in enumerate(spans, 1):
+        if k != pos:
+            numbers = ", ".join(str(s[0]) for s in spans)
+            raise ProgramError(
+                f"{what} steps must be numbered 1..{n} in order; the step at position {pos} "
+                f"is numbered {k} (numbers given: {numbers})"
+            )
+    for (k0, _, e0), (k1, s1, _) in zip(spans, spans[1:], strict=False):
+        if s1 < e0 - TIME_TOL:
+            raise ProgramError(
+                f"step {k1} starts at {fmt(s1)} s, before step {k0} ends at {fmt(e0)} s; "
+                f"steps must not overlap: start step {k1} at {fmt(e0)} s or later"
+            )
+
+
+def check_keys(data: Any, where: str, required: tuple[str, ...], optional: tuple[str, ...]) -> None:
+    """``data`` is a JSON object with all ``required`` keys and nothing unknown."""
+    if not isinstance(data, Mapping):
+        raise ProgramError(f"{where} must be a JSON object, got {type(data).__name__}")
+    allowed = required + optional
+    for key in data:
+        if key not in allowed:
+            hint = close_matches(str(key), allowed, n=1)
+            maybe = f" (did you mean {hint[0]!r}?)" if hint else ""
+            raise ProgramError(
+                f"{where} has unknown field {key!r}{maybe}; allowed: {', '.join(allowed)}"
+            )
+    missing = [k for k in required if k not in data]
+    if missing:
+        raise ProgramError(f"{where} is missing {', '.join(repr(m) for m in missing)}")
+
+
+def loads(text: str, what: str) -> Any:
+    """Parse JSON; bad syntax or a repeated key is a ProgramError naming ``what``, line, column."""
+
+    def pairs(items: list[tuple[str, Any]]) -> dict[str, Any]:
+        out: dict[str, Any] = {}
+        for key, value in items:
+            if key in out:
+                raise ProgramError(f"{what}: key {key!r} appears twice in one object; keep one")
+            out[key] = value
+        return out
+
+    try:
+        return json.loads(text, object_pairs_hook=pairs)
+    except json.JSONDecodeError as e:
+        raise ProgramError(
+            f"{what}: invalid JSON at line {e.lineno}, column {e.colno}: {e.msg}"
+        ) from None
+
+
+def write_text_atomic(path: str | os.PathLike[str], text: str) -> None:
+    """Write ``text`` to ``path`` through a temporary file and :func:`os.replace`."""
+    path = os.fspath(path)
+    folder = os.path.dirname(os.path.abspath(path))
+    fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=".json", dir=folder)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as f:
+            f.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+class FrozenMap(Mapping[str, float]):
+    """A read-only, hashable ``{joint: value}`` mapping (keeps insertion order).
+
+    >>> m = FrozenMap({"a": 1.0})
+    >>> m["a"], dict(m), hash(m) == hash(FrozenMap({"a": 1.0}))
+    (1.0, {'a': 1.0}, True)
+    """
+
+    __slots__ = ("_data",)
+
+    def __init__(self, data: Mapping[str, float] | None = None) -> None:
+        self._data: dict[str, float] = dict(data or {})
+
+    def __getitem__(self, key: str) -> float:
+        return self._data[key]
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._data)
+
+    def __len__(self) -> int:
+        return len(self._data)
+
+    def __hash__(self) -> int:
+        return hash(tuple(sorted(self._data.items())))
+
+    def __eq__(self, other: object) -> bool:
+        if isinstance(other, Mapping):
+            return self._data == dict(other.items())
+        return NotImplemented
+
+    def __repr__(self) -> str:
+        return f"FrozenMap({self._data!r})"
+
+
+@attrs.frozen
+class Step:
+    """One timed step S_k of a behaviour plan.
+
+    Attributes:
+        index: 1-based position k in the plan.
+        description: what the robot does, e.g. "Rotate the waist slightly to the left".
+        start: start time in seconds from the beginning of the behaviour.
+        end: end time in seconds (after ``start``).
+
+    >>> Step(1, "Rotate the waist slightly to the left", 0.0, 1.0).duration
+    1.0
+    """
+
+    index: int = attrs.field(converter=lambda v: as_index(v, "step number"))
+    description: str = attrs.field()
+    start: float = attrs.field(converter=SECONDS)
+    end: float = attrs.field(converter=SECONDS)
+
+    @description.validator
+    def _check_description(self, attribute: attrs.Attribute, value: Any) -> None:
+        if not isinstance(value, str) or not value.strip():
+            raise ProgramError(f"step {self.index}: description must be non-empty text")
+
+    def __attrs_post_init__(self) -> None:
+        check_span(self.index, self.start, self.end)
+
+    @property
+    def duration(self) -> float:
+        """``end - start`` in seconds."""
+        return self.end - self.start
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"step": self.index, "description": self.description,
+                "start": self.start, "end": self.end}
+
+    @classmethod
+    def from_dict(cls, data: Any) -> Step:
+        check_keys(data, "plan step", ("step", "description", "start", "end"), ())
+        return cls(data["step"], data["description"], data["start"], data["end"])
+
+
+@attrs.frozen
+class Plan:
+    """A behaviour plan: the robot-performable action and its ordered, timed steps.
+
+    Steps are numbered 1..n, each ends after it starts, and none starts before the
+    previous one ends. Gaps between steps are allowed (the robot holds its pose).
+
+    Attributes:
+        action: the action text the robot can perform, e.g. "Raise one arm and wave".
+        steps: the steps in order.
+
+    >>> p = Plan("Wave", (Step(1, "Raise the arm", 0, 1), Step(2, "Wave", 1, 3)))
+    >>> p.duration
+    3.0
+    """
+
+    action: str = attrs.field()
+    steps: tuple[Step, ...] = attrs.field(converter=tuple)
+
+    @action.validator
+    def _check_action(self, attribute: attrs.Attribute, value: Any) -> None:
+        if not isinstance(value, str) or not value.strip():
+            raise ProgramError("plan action must be non-empty text describing what the robot does")
+
+    def __attrs_post_init__(self) -> None:
+        for s in self.steps:
+            if not isinstance(s, Step):
+                raise ProgramError(f"plan steps must be Step records, got {type(s).__name__}")
+        check_timeline([(s.index, s.start, s.end) for s in self.steps], "plan")
+
+    @property
+    def duration(self) -> float:
+        """End time of the last step, in seconds."""
+        return self.steps[-1].end
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"action": self.action, "steps": [s.to_dict() for s in self.steps]}
+
+    @classmethod
+    def from_dict(cls, data: Any) -> Plan:
+        check_keys(data, "plan", ("action", "steps"), ())
+        if not isinstance(data["steps"], list):
+            raise ProgramError("plan 'steps' must be a list of steps")
+        return cls(data["action"], [Step.from_dict(s) for s in data["steps"]])
+
+    def to_json(self) -> str:
+        return json.dumps(self.to_dict(), indent=2)
+
+    @classmethod
+    def from_json(cls, text: str) -> Plan:
+        return cls.from_dict(loads(text, "plan"))
+
+
+def _positive(value: Any, inst: Any, field: attrs.Attribute) -> float | None:
+    if value is None and field.default is None:
+        return None
+    what = f"oscillation of {getattr(inst, 'joint', '?')!r}: {field.name}"
+    out = as_number(value, what)
+    if out <= 0:
+        raise ProgramError(f"{what} must be > 0, got {fmt(out)}")
+    return out
+
+
+POSITIVE = attrs.Converter(_positive, takes_self=True, takes_field=True)
+
+
+def _joint_name(inst: Any, attribute: attrs.Attribute, value: Any) -> None:
+    if not isinstance(value, str) or not value:
+        raise ProgramError(f"oscillation joint must be a joint name (text), got {value!r}")
+
+
+@attrs.frozen
+class Oscillation:
+    """A back-and-forth motion of one joint about the step's target (a wave, a nod).
+
+    The offset added to the joint is ``amplitude * sin(pi * h * s)`` for step phase
+    s in [0, 1], where h is a whole number of half cycles (see :meth:`half_cycles`),
+    so the offset is zero when the step starts and when it ends.
+
+    Attributes:
+        joint: the joint that oscillates.
+        amplitude: peak offset from the target, > 0, in the joint's unit (rad or m).
+        cycles: full back-and-forth cycles over the step (> 0); or
+        frequency_hz: cycles per second (> 0). Give exactly one of the two.
+
+    >>> Oscillation("left_wrist_yaw_joint", 0.4, cycles=3).half_cycles(2.0)
+    6
+    """
+
+    joint: str = attrs.field(validator=_joint_name, metadata={"doc": "the joint that oscillates"})
+    amplitude: float = attrs.field(
+        converter=POSITIVE,
+        metadata={"doc": "peak offset from the step's target, > 0, in the joint's unit"},
+    )
+    cycles: float | None = attrs.field(
+        default=None, converter=POSITIVE,
+        metadata={"doc": "full back-and-forth cycles over the step (give this or frequency_hz)"},
+    )
+    frequency_hz: float | None = attrs.field(
+        default=None, converter=POSITIVE,
+        metadata={"doc": "cycles per second (give this or cycles, not both)"},
+    )
+
+    def __attrs_post_init__(self) -> None:
+        if (self.cycles is None) == (self.frequency_hz is None):
+            got = "both" if self.cycles is not None else "neither"
+            raise ProgramError(
+                f"oscillation of {self.joint!r}: give exactly one of 'cycles' or "
+                f"'frequency_hz' (got {got})"
+            )
+
+    def half_cycles(self, duration: float) -> int:
+        """Whole half cycles h used over a step of ``duration`` s: 2*cycles (or
+        2*frequency_hz*duration) rounded to the nearest integer, at least 1."""
+        wanted = 2 * self.cycles if self.cycles is not None else 2 * self.frequency_hz * duration
+        return max(1, round(wanted))
+
+    def frequency(self, duration: float) -> float:
+        """Effective frequency in Hz over a step of ``duration`` s."""
+        return self.half_cycles(duration) / (2.0 * duration)
+
+    def to_dict(self) -> dict[str, Any]:
+        out: dict[str, Any] = {"joint": self.joint, "amplitude": self.amplitude}
+        if self.cycles is not None:
+            out["cycles"] = self.cycles
+        else:
+            out["frequency_hz"] = self.frequency_hz
+        return out
+
+    @classmethod
+    def from_dict(cls, data: Any) -> Oscillation:
+        check_keys(data, "oscillation", ("joint", "amplitude"), ("cycles", "frequency_hz"))
+        return cls(data["joint"], data["amplitude"], data.get("cycles"), data.get("frequency_hz"))
+
+
+def _targets(value: Any, inst: Any) -> FrozenMap:
+    where = _where(inst)
+    if not isinstance(value, Mapping):
+        raise ProgramError(
+            f"{where}: targets must be an object {{joint: value}}, got {type(value).__name__}"
+        )
+    out: dict[str, float] = {}
+    for key, v in value.items():
+        if not isinstance(key, str) or not key:
+            raise ProgramError(f"{where}: target joint names must be text, got {key!r}")
+        out[key] = as_number(v, f"{where}: target for {key!r}")
+    return FrozenMap(out)
+
+
+def _oscillations(value: Any, inst: Any) -> tuple[Oscillation, ...]:
+    where = _where(inst)
+    if isinstance(value, str | Mapping) or not isinstance(value, list | tuple):
+        raise ProgramError(f"{where}: oscillations must be a list, got {type(value).__name__}")
+    out = []
+    for item in value:
+        try:
+            out.append(item if isinstance(item, Oscillation) else Oscillation.from_dict(item))
+        except ProgramError as e:
+            raise ProgramError(f"{where}: {e}") from None
+    return tuple(out)
+
+
+@attrs.frozen
+class StepMotion:
+    """The joint commands C_k of one step, self-contained (it carries its own timing).
+
+    Attributes:
+        step: the step number k (1-based).
+        start: start time in seconds (copied from the plan step).
+        end: end time in seconds (copied from the plan step).
+        targets: {joint: value} each joint reaches at ``end`` (read-only mapping).
+        oscillations: back-and-forth motions riding on the targets during the step.
+        description: the plan step's text, for humans and critics.
+
+    >>> m = StepMotion(1, 0.0, 1.0, {"left_elbow_joint": 1.2})
+    >>> m.targets["left_elbow_joint"], m.joints
+    (1.2, ('left_elbow_joint',))
+    """
+
+    step: int = attrs.field(
+        converter=lambda v: as_index(v, "step number"), metadata={"doc": "the step number k"}
+    )
+    start: float = attrs.field(converter=SECONDS)
+    end: float = attrs.field(converter=SECONDS)
+    targets: FrozenMap = attrs.field(
+        factory=FrozenMap, converter=attrs.Converter(_targets, takes_self=True),
+        metadata={"doc": "{joint: value} the joint reaches at the step's end, in its unit"},
+    )
+    oscillations: tuple[Oscillation, ...] = attrs.field(
+        default=(), converter=attrs.Converter(_oscillations, takes_self=True),
+        metadata={"doc": "back-and-forth motions about the targets during the step"},
+    )
+    description: str = attrs.field(default="", metadata={"doc": "what the step does"})
+
+    def __attrs_post_init__(self) -> None:
+        if not isinstance(self.description, str):
+            raise ProgramError(f"step {self.step}: description must be text")
+        check_span(self.step, self.start, self.end)
+        seen: set[str] = set()
+        for o in self.oscillations:
+            if o.joint in seen:
+                raise ProgramError(
+                    f"step {self.step}: joint {o.joint!r} has two oscillations; keep one"
+                )
+            seen.add(o.joint)
+
+    @property
+    def duration(self) -> float:
+        """``end - start`` in seconds."""
+        return self.end - self.start
+
+    @property
+    def joints(self) -> tuple[str, ...]:
+        """Joints this step moves: targets first, then oscillating joints not targeted."""
+        extra = [o.joint for o in self.oscillations if o.joint not in self.targets]
+        return tuple(self.targets) + tuple(extra)
+
+    @property
+    def continuous(self) -> bool:
+        """Whether the step has any oscillation (continuous motion, paper §III-D)."""
+        return bool(self.oscillations)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "step": self.step, "description": self.description,
+            "start": self.start, "end": self.end, "targets": dict(self.targets),
+            "oscillations": [o.to_dict() for o in self.oscillations],
+        }
+
+    @classmethod
+    def from_dict(cls, data: Any) -> StepMotion:
+        where = f"step {data.get('step', '?')}" if isinstance(data, Mapping) else "step"
+        check_keys(data, where, ("step", "start", "end"),
+                   ("description", "targets", "oscillations"))
+        return cls(data["step"], data["start"], data["end"], data.get("targets", {}),
+                   data.get("oscillations", ()), data.get("description", ""))
+
+
+@attrs.frozen
+class Clip:
+    """A value :meth:`MotionProgram.validate` changed to fit the joint's limits.
+
+    Attributes:
+        step: the step number.
+        joint: the joint.
+        requested: the value asked for.
+        applied: the value used instead.
+        what: ``"target"`` (a target value) or ``"amplitude"`` (an oscillation's
+            amplitude, reduced so target ± amplitude stays inside the limits; 0.0
+            means the oscillation was dropped because the target sits on a limit).
+
+    >>> Clip(2, "left_elbow_joint", 3.0, 2.0944).describe()
+    'step 2: left_elbow_joint target 3.0 clipped to 2.0944'
+    """
+
+    step: int = attrs.field(converter=lambda v: as_index(v, "clip step"))
+    joint: str
+    requested: float = attrs.field(converter=lambda v: as_number(v, "clip requested"))
+    applied: float = attrs.field(converter=lambda v: as_number(v, "clip applied"))
+    what: str = attrs.field(
+        default="target", validator=attrs.validators.in_(("target", "amplitude"))
+    )
+
+    def describe(self) -> str:
+        """One line for logs and for feeding back to a model."""
+        return (f"step {self.step}: {self.joint} {self.what} {fmt(self.requested)} "
+                f"clipped to {fmt(self.applied)}")
+
+    def to_dict(self) -> dict[str, Any]:
+        return attrs.asdict(self)
+
+    @classmethod
+    def from_dict(cls, data: Any) -> Clip:
+        check_keys(data, "clip", ("step", "joint", "requested", "applied"), ("what",))
+        return cls(**data)
+
+
+def _unknown_joint(step: int, name: str, profile: Any) -> str:
+    for f in profile.followers:
+        if f.name == name:
+            return (f"step {step}: {name!r} is not commandable, it follows {f.leader!r} "
+                    f"({name} = {fmt(f.offset)} + {fmt(f.ratio)} * {f.leader}); "
+                    f"command {f.leader!r} instead")
+    for u in getattr(profile, "uncommandable", ()):
+        if u.name == name:
+            return f"step {step}: {name!r} cannot be commanded ({u.reason})"
+    hint = close_matches(name, profile.joint_names)
+    maybe = f" (did you mean {', '.join(repr(h) for h in hint)}?)" if hint else ""
+    return f"step {step}: unknown joint {name!r}{maybe}"
+
+
+@attrs.frozen
+class MotionProgram:
+    """The complete control sequence C = {C_1, ..., C_m}: one StepMotion per step.
+
+    Construction checks the timeline (steps 1..m in order, no overlaps);
+    :meth:`validate` checks the program against a robot.
+
+    Attributes:
+        steps: the step motions in order.
+        clipped: values :meth:`validate` changed to fit the limits.
+        robot: the robot the program is for (e.g. ``"unitree_g1"``), or ``""``.
+        action: the plan's action text, or ``""``.
+
+    >>> p = MotionProgram((StepMotion(1, 0.0, 1.0, {"waist_yaw_joint": 0.3}),))
+    >>> p.duration, p.joints_used
+    (1.0, ('waist_yaw_joint',))
+    """
+
+    steps: tuple[StepMotion, ...] = attrs.field(converter=tuple)
+    clipped: tuple[Clip, ...] = attrs.field(default=(), converter=tuple)
+    robot: str = attrs.field(default="", validator=attrs.validators.instance_of(str))
+    action: str = attrs.field(default="", validator=attrs.validators.instance_of(str))
+
+    def __attrs_post_init__(self) -> None:
+        for s in self.steps:
+            if not isinstance(s, StepMotion):
+                raise ProgramError(f"program steps must be StepMotion records, got {s!r}")
+        check_timeline([(s.step, s.start, s.end) for s in self.steps], "program")
+
+    @property
+    def duration(self) -> float:
+        """End time of the last step, in seconds."""
+        return self.steps[-1].end
+
+    @property
+    def joints_used(self) -> tuple[str, ...]:
+        """Every joint any step moves, in first-use order."""
+        return tuple(dict.fromkeys(j for s in self.steps for j in s.joints))
+
+    def step(self, index: int) -> StepMotion:
+        """The step numbered ``index``."""
+        if isinstance(index, int) and 1 <= index <= len(self.steps):
+            return self.steps[index - 1]
+        raise ProgramError(f"no step {index!r}; the program has steps 1..{len(self.steps)}")
+
+    def with_step(self, index: int, motion: StepMotion) -> MotionProgram:
+        """A copy with step ``index`` replaced by ``motion`` (its clip records dropped)."""
+        self.step(index)
+        if not isinstance(motion, StepMotion):
+            raise ProgramError(f"replacement for step {index} must be a StepMotion")
+        if motion.step != index:
+            raise ProgramError(
+                f"replacement is numbered step {motion.step} but replaces step {index}"
+            )
+        steps = self.steps[: index - 1] + (motion,) + self.steps[index:]
+        return attrs.evolve(self, steps=steps,
+                            clipped=tuple(c for c in self.clipped if c.step != index))
+
+    @classmethod
+    def from_plan(cls, plan: Any, per_step_motions: Any, robot: str = "") -> MotionProgram:
+        """Join a :class:`Plan` with per-step motions (timing, text from the plan).
+
+        ``per_step_motions`` is a list aligned with ``plan.steps`` or a mapping
+        {step number: motion}; each motion is a :class:`StepMotion` or a reply dict
+        with ``targets``/``oscillations`` (and optionally ``step``, ``description``).
+        """
+        n = len(plan.steps)
+        if isinstance(per_step_motions, Mapping):
+            given = {as_index(k, "step number"): v for k, v in per_step_motions.items()}
+        else:
+            items = list(per_step_motions)
+            if len(items) != n:
+                raise ProgramError(f"plan has {n} steps but {len(items)} step motions were given")
+            given = {s.index: m for s, m in zip(plan.steps, items, strict=True)}
+        extra = sorted(set(given) - {s.index for s in plan.steps})
+        if extra:
+            raise ProgramError(f"motions given for steps {extra} not in the plan (1..{n})")
+        out = []
+        for s in plan.steps:
+            if s.index not in given:
+                raise ProgramError(f"no motion given for step {s.index} ({s.description!r})")
+            m = given[s.index]
+            if isinstance(m, StepMotion):
+                m = m.to_dict()
+            check_keys(m, f"step {s.index} reply", (),
+                       ("step", "description", "start", "end", "targets", "oscillations"))
+            if "step" in m and as_index(m["step"], "reply step") != s.index:
+                raise ProgramError(f"reply for step {s.index} is numbered step {m['step']}")
+            out.append(StepMotion(s.index, s.start, s.end, m.get("targets", {}),
+                                  m.get("oscillations", ()),
+                                  m.get("description") or s.description))
+        return cls(tuple(out), robot=robot, action=plan.action)
+
+    def validate(self, profile: Any) -> MotionProgram:
+        """This program checked against ``profile`` (a :class:`crisp.profile.RobotProfile`).
+
+        Unknown joints (and frequencies above :data:`MAX_OSCILLATION_HZ`) raise one
+        :class:`ProgramError` listing every problem and the known joints. Targets
+        outside the limits are clipped; an oscillation whose target ± amplitude
+        leaves the limits gets the largest amplitude that fits (dropped if none
+        does). The centre of an oscillation on an untargeted joint is its value
+        after the previous steps, starting from ``profile.defaults``. Every change
+        is appended to ``clipped``.
+        """
+        known = profile.joint_names
+        problems = []
+        for s in self.steps:
+            for name in dict.fromkeys([*s.targets, *(o.joint for o in s.oscillations)]):
+                if name not in known:
+                    problems.append(_unknown_joint(s.step, name, profile))
+            for o in s.oscillations:
+                hz = o.frequency(s.duration)
+                if hz > MAX_OSCILLATION_HZ + 1e-9:
+                    problems.append(
+                        f"step {s.step}: oscillation of {o.joint!r} runs at {hz:.3g} Hz "
+                        f"({o.half_cycles(s.duration) / 2:g} cycles in {fmt(s.duration)} s); "
+                        f"at most {MAX_OSCILLATION_HZ:g} Hz: use fewer cycles or a longer step")
+        if problems:
+            raise ProgramError("; ".join(problems) + "; known joints: " + ", ".join(known))
+        pose = dict(profile.defaults)
+        clips: list[Clip] = []
+        steps = []
+        for s in self.steps:
+            targets = {}
+            for name, v in s.targets.items():
+                targets[name] = profile.joint(name).clip(v)
+                if targets[name] != v:
+                    clips.append(Clip(s.step, name, v, targets[name], "target"))
+            oscs = []
+            for o in s.oscillations:
+                j = profile.joint(o.joint)
+                centre = targets.get(o.joint, pose[o.joint])
+                room = max(0.0, min(centre - j.lower, j.upper - centre))
+                if o.amplitude <= room:
+                    oscs.append(o)
+                    continue
+                fit = room if room > 1e-9 * j.half_range else 0.0
+                clips.append(Clip(s.step, o.joint, o.amplitude, fit, "amplitude"))
+                if fit > 0:
+                    oscs.append(attrs.evolve(o, amplitude=fit))
+            pose.update(targets)
+            steps.append(attrs.evolve(s, targets=targets, oscillations=tuple(oscs)))
+        return attrs.evolve(self, steps=tuple(steps), clipped=self.clipped + tuple(clips),
+                            robot=self.robot or profile.robot)
+
+    def to_dict(self) -> dict[str, Any]:
+        out: dict[str, Any] = {"robot": self.robot, "action": self.action,
+                               "steps": [s.to_dict() for s in self.steps]}
+        if self.clipped:
+            out["clipped"] = [c.to_dict() for c in self.clipped]
+        return out
+
+    @classmethod
+    def from_dict(cls, data: Any) -> MotionProgram:
+        check_keys(data, "program", ("steps",), ("robot", "action", "clipped"))
+        for key in ("robot", "action"):
+            if not isinstance(data.get(key, ""), str):
+                raise ProgramError(f"program {key!r} must be text, got {data[key]!r}")
+        for key in ("steps", "clipped"):
+            if not isinstance(data.get(key, []), list):
+                raise ProgramError(f"program {key!r} must be a list")
+        return cls(tuple(StepMotion.from_dict(s) for s in data["steps"]),
+                   tuple(Clip.from_dict(c) for c in data.get("clipped", [])),
+                   data.get("robot", ""), data.get("action", ""))
+
+    def to_json(self) -> str:
+        return json.dumps(self.to_dict(), indent=2)
+
+    @classmethod
+    def from_json(cls, text: str, source: str = "program") -> MotionProgram:
+        return cls.from_dict(loads(text, source))
+
+    def save(self, path: str | os.PathLike[str]) -> None:
+        """Write the program JSON file atomically."""
+        write_text_atomic(path, self.to_json() + "\n")
+
+    @classmethod
+    def load(cls, path: str | os.PathLike[str]) -> MotionProgram:
+        """Read a program JSON file; every error names the file."""
+        where = f"program file {os.fspath(path)}"
+        try:
+            with open(path, encoding="utf-8") as f:
+                text = f.read()
+        except OSError as e:
+            raise ProgramError(f"{where}: cannot read it ({e.strerror or e})") from None
+        data = loads(text, where)
+        try:
+            return cls.from_dict(data)
+        except ProgramError as e:
+            raise ProgramError(f"{where}: {e}") from None
+
+
+def step_motion_schema(
+    joint_names: list[str] | tuple[str, ...],
+    limits: Mapping[str, tuple[float, float]] | None = None,
+) -> dict[str, Any]:
+    """JSON Schema (draft 2020-12 subset) of one step's reply, built from the records.
+
+    ``limits`` optionally adds ``minimum``/``maximum`` per target joint. "Exactly one
+    of cycles or frequency_hz" is not expressed in the schema (providers reject
+    ``oneOf``); :class:`Oscillation` enforces it when the reply is parsed.
+    """
+    names = list(joint_names)
+    if not names:
+        raise ProgramError("step_motion_schema needs at least one joint name")
+    sm, osc = attrs.fields_dict(StepMotion), attrs.fields_dict(Oscillation)
+
+    def doc(field: attrs.Attribute) -> str:
+        return field.metadata.get("doc", field.name)
+
+    target_props = {}
+    for n in names:
+        prop: dict[str, Any] = {"type": "number"}
+        if limits and n in limits:
+            prop["minimum"], prop["maximum"] = (float(x) for x in limits[n])
+        target_props[n] = prop
+    positive = {"type": "number", "exclusiveMinimum": 0}
+    return {
+        "$schema": "https://json-schema.org/draft/2020-12/schema",
+        "title": "StepMotion",
+        "type": "object",
+        "properties": {
+            "step": {"type": "integer", "minimum": 1, "description": doc(sm["step"])},
+            "description": {"type": "string", "description": doc(sm["description"])},
+            "targets": {
+                "type": "object", "description": doc(sm["targets"]),
+                "properties": target_props, "propertyNames": {"enum": names},
+                "additionalProperties": False,
+            },
+            "oscillations": {
+                "type": "array", "description": doc(sm["oscillations"]),
+                "items": {
+                    "type": "object",
+                    "description": "give exactly one of cycles or frequency_hz",
+                    "properties": {
+                        "joint": {"type": "string", "enum": names,
+                                  "description": doc(osc["joint"])},
+                        "amplitude": {**positive, "description": doc(osc["amplitude"])},
+                        "cycles": {**positive, "description": doc(osc["cycles"])},
+                        "frequency_hz": {**positive, "description": doc(osc["frequency_hz"])},
+                    },
+                    "required": ["joint", "amplitude"],
+                    "additionalProperties": False,
+                },
+            },
+        },
+        "required": ["step", "targets", "oscillations"],
+        "additionalProperties": False,
+    }
