@@ -35,8 +35,8 @@ class StageTotals:
         failed: exchanges that ended in an error.
         images: images carried by the requests (the paper's "# VLM input images").
         attempts: provider requests actually made (retries included, cache hits 0).
-        tokens_in: prompt tokens reported by the provider.
-        tokens_out: completion tokens reported by the provider.
+        tokens_in: prompt tokens reported by the provider (cache hits excluded).
+        tokens_out: completion tokens reported by the provider (cache hits excluded).
         cost: US dollars of the exchanges whose cost is known.
         unknown_cost: exchanges whose cost is unknown (so ``cost`` is a lower bound).
         latency_s: summed call latency.
@@ -56,14 +56,15 @@ class StageTotals:
     def add(self, line: dict[str, Any]) -> StageTotals:
         cost = line.get("cost")
         known = isinstance(cost, int | float)
+        fresh = not line.get("cached")  # a cache hit spends no tokens
         return StageTotals(
             calls=self.calls + 1,
             cached=self.cached + bool(line.get("cached")),
             failed=self.failed + bool(line.get("error")),
             images=self.images + int(line.get("images") or 0),
             attempts=self.attempts + int(line.get("attempts") or 0),
-            tokens_in=self.tokens_in + int(line.get("tokens_in") or 0),
-            tokens_out=self.tokens_out + int(line.get("tokens_out") or 0),
+            tokens_in=self.tokens_in + fresh * int(line.get("tokens_in") or 0),
+            tokens_out=self.tokens_out + fresh * int(line.get("tokens_out") or 0),
             cost=self.cost + (float(cost) if known else 0.0),
             unknown_cost=self.unknown_cost + (not known),
             latency_s=self.latency_s + float(line.get("latency_s") or 0.0),
