@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import json
 import math
+import operator
 import os
 import tempfile
 from collections.abc import Iterator, Mapping
@@ -559,8 +560,12 @@ class MotionProgram:
 
     def step(self, index: int) -> StepMotion:
         """The step numbered ``index``."""
-        if isinstance(index, int) and 1 <= index <= len(self.steps):
-            return self.steps[index - 1]
+        try:
+            k = operator.index(index)
+        except TypeError:
+            k = 0
+        if 1 <= k <= len(self.steps) and not isinstance(index, bool):
+            return self.steps[k - 1]
         raise ProgramError(f"no step {index!r}; the program has steps 1..{len(self.steps)}")
 
     def with_step(self, index: int, motion: StepMotion) -> MotionProgram:

@@ -224,8 +224,9 @@ def program_to_trajectory(
             i = col[name]
             values[inside, i] = current[i] * (1.0 - m) + target * m
         for o in s.oscillations:
-            values[inside, col[o.joint]] += o.amplitude * np.sin(
-                np.pi * o.half_cycles(s.duration) * u)
+            offset = o.amplitude * np.sin(np.pi * o.half_cycles(s.duration) * u)
+            offset[u >= 1.0] = 0.0  # exactly zero at the end, not sin(pi*h) ~ 1e-16
+            values[inside, col[o.joint]] += offset
         for name, target in s.targets.items():
             current[col[name]] = target
         values[times > s.end] = current
