@@ -168,7 +168,8 @@ class LiteLLMClient(VLMClient):
                 known = True
             except Exception:
                 known = False
-            check = litellm.supports_vision if name == "images" else litellm.supports_response_schema
+            check = (litellm.supports_vision if name == "images"
+                     else litellm.supports_response_schema)
             try:
                 value = bool(check(model=self._model))
             except Exception:

@@ -18,8 +18,10 @@ from crisp.backends.vlm import Message, Reply, Request, VLMClient
 from crisp.errors import CrispError, ModelOutputError
 from crisp.secrets import scrub
 
-_FENCE = re.compile(r"```[ \t]*(?:json|JSON|json5)?[ \t]*\r?\n?(.*?)```", re.DOTALL)
+_FENCE_TAG = re.compile(r"\A[ \t]*(?:json5?|JSON)?[ \t]*\r?\n?")
+_OPENER = re.compile(r"[{\[]")
 _MAX_CANDIDATES = 8
+_MAX_OPENERS = 16  # bounds the work on long or deeply nested replies (each scan is linear)
 
 
 def _balanced(text: str, start: int) -> str | None:
@@ -78,13 +80,21 @@ def _drop_trailing_commas(text: str) -> str:
 def _candidates(text: str) -> list[str]:
     stripped = text.strip().lstrip("\ufeff")
     cands = [stripped]
-    cands += [m.group(1).strip() for m in _FENCE.finditer(text)]
-    for opener in re.finditer(r"[{\[]", text):
+    if "```" in text:  # contents of fenced blocks: the odd pieces between fences
+        for block in text.split("```")[1:_MAX_CANDIDATES * 2:2]:
+            cands.append(_FENCE_TAG.sub("", block, count=1).strip())
+    pos, tried = 0, 0
+    while tried < _MAX_OPENERS and len(cands) < _MAX_CANDIDATES:
+        opener = _OPENER.search(text, pos)
+        if opener is None:
+            break
+        tried += 1
         span = _balanced(text, opener.start())
         if span is not None:
             cands.append(span)
-        if len(cands) >= _MAX_CANDIDATES:
-            break
+            pos = opener.start() + len(span)  # openers inside the span are not tried
+        else:
+            pos = opener.start() + 1
     seen: set[str] = set()
     return [c for c in cands if c and not (c in seen or seen.add(c))]
 
