@@ -3,11 +3,14 @@
 It listens on 127.0.0.1 on a random port and answers ``POST .../chat/completions``.
 Each test decides the behaviour: queue responses with :meth:`FakeOpenAI.push`
 (consumed in order) or set :attr:`FakeOpenAI.default`; every request body and
-its headers are kept in :attr:`FakeOpenAI.requests`.
+its headers (names lower-cased) are kept in
+:attr:`FakeOpenAI.requests` and :attr:`FakeOpenAI.headers`.
 
 Use it from a test module in ``tests/`` with::
 
-    from fake_openai import FakeResponse, fake_server  # noqa: F401
+    from fake_openai import FakeResponse, fake_server_fixture  # noqa: F401
+
+and ask for the ``fake_server`` fixture.
 """
 
 from __future__ import annotations
@@ -85,6 +88,8 @@ class FakeOpenAI:
         self.queue: deque[FakeResponse] = deque()
         self.requests: list[dict[str, Any]] = []
         self.headers: list[dict[str, str]] = []
+        self.in_flight = 0
+        self.max_in_flight = 0
         self._lock = threading.Lock()
         self._server: ThreadingHTTPServer | None = None
         self._thread: threading.Thread | None = None
@@ -125,9 +130,16 @@ class FakeOpenAI:
                     body = json.loads(raw)
                 except ValueError:
                     body = {"_raw": raw.decode("utf-8", "replace")}
-                resp = state._next(body, dict(self.headers.items()))
-                if resp.delay:
-                    time.sleep(resp.delay)
+                resp = state._next(body, {k.lower(): v for k, v in self.headers.items()})
+                with state._lock:
+                    state.in_flight += 1
+                    state.max_in_flight = max(state.max_in_flight, state.in_flight)
+                try:
+                    if resp.delay:
+                        time.sleep(resp.delay)
+                finally:
+                    with state._lock:
+                        state.in_flight -= 1
                 payload = resp.render(str(body.get("model", "fake")))
                 try:
                     self.send_response(resp.status)
@@ -144,7 +156,7 @@ class FakeOpenAI:
         server.daemon_threads = True
         server.block_on_close = False
         self._server = server
-        self._thread = threading.Thread(target=server.serve_forever, daemon=True)
+        self._thread = threading.Thread(target=server.serve_forever, args=(0.05,), daemon=True)
         self._thread.start()
         return self
 
@@ -155,8 +167,8 @@ class FakeOpenAI:
             self._server = None
 
 
-@pytest.fixture
-def fake_server():
+@pytest.fixture(name="fake_server")
+def fake_server_fixture():
     """A running :class:`FakeOpenAI`; stopped after the test."""
     server = FakeOpenAI().start()
     try:
