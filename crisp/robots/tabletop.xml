@@ -11,6 +11,8 @@
   </visual>
 
   <asset>
+    <texture name="sky" type="skybox" builtin="gradient" rgb1="0.62 0.72 0.82" rgb2="0.95 0.96 0.97"
+             width="256" height="256"/>
     <texture name="grid" type="2d" builtin="checker" rgb1="0.82 0.82 0.80" rgb2="0.74 0.74 0.72"
              width="256" height="256"/>
     <material name="floor" texture="grid" texrepeat="6 6" reflectance="0.05"/>
