@@ -82,13 +82,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--keyframe", help="model keyframe to use as the default pose")
     p.set_defaults(run=_cmd_inspect)
 
-    for register in EXTRA_COMMANDS:
+    for register in _extra_commands():
         register(sub)
     return parser
 
 
-#: Functions that add subcommands (render, generate, demo...) to the parser.
-EXTRA_COMMANDS: list[Callable[[argparse._SubParsersAction], None]] = []
+def _extra_commands() -> list[Callable[[argparse._SubParsersAction], None]]:
+    from crisp import render_cmd
+
+    return [render_cmd.register]
 
 
 def main(argv: list[str] | None = None) -> int:

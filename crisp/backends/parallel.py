@@ -19,7 +19,8 @@ from crisp.backends.render import Renderer, RenderSettings
 
 Job = tuple[np.ndarray, CameraView]
 
-_worker_renderer: Renderer | None = None
+_worker_robot = None
+_worker_renderers: dict[RenderSettings, Renderer] = {}
 
 
 def default_workers() -> int:
@@ -35,27 +36,31 @@ def _robot_recipe(robot) -> tuple:
 
 
 def _init(recipe: tuple, settings: RenderSettings) -> None:
-    global _worker_renderer
+    global _worker_robot
     from crisp.robot import Robot
 
     if recipe[0] == "path":
         _, path, keyframe, name = recipe
-        robot = Robot.load(path, keyframe=keyframe, name=name)
+        _worker_robot = Robot.load(path, keyframe=keyframe, name=name)
     else:
-        robot = recipe[1]
-    _worker_renderer = Renderer(robot, settings)
+        _worker_robot = recipe[1]
+    _worker_renderers[settings] = Renderer(_worker_robot, settings)
 
 
-def _render_chunk(chunk: list[Job]) -> list[np.ndarray]:
-    assert _worker_renderer is not None
-    return [_worker_renderer.render(q, v) for q, v in chunk]
+def _render_chunk(task: tuple[RenderSettings, list[Job]]) -> list[np.ndarray]:
+    settings, chunk = task
+    if settings not in _worker_renderers:
+        _worker_renderers[settings] = Renderer(_worker_robot, settings)
+    renderer = _worker_renderers[settings]
+    return [renderer.render(q, v) for q, v in chunk]
 
 
 class RenderPool:
     """Renders batches of jobs in order, in parallel when there are several cores.
 
     A resource: call ``close()`` or use it as a context manager. With ``workers=1`` it
-    renders in this process and starts nothing.
+    renders in this process and starts nothing. ``settings`` is the default quality; each
+    batch may ask for another (workers keep one context per quality).
     """
 
     def __init__(self, robot, settings: RenderSettings, workers: int | None = None,
@@ -65,19 +70,21 @@ class RenderPool:
         self.workers = default_workers() if workers is None else max(1, workers)
         self.chunk = chunk
         self._pool = None
-        self._local: Renderer | None = None
+        self._local: dict[RenderSettings, Renderer] = {}
 
-    def _local_renderer(self) -> Renderer:
-        if self._local is None:
-            self._local = Renderer(self.robot, self.settings)
-        return self._local
+    def _local_renderer(self, settings: RenderSettings) -> Renderer:
+        if settings not in self._local:
+            self._local[settings] = Renderer(self.robot, settings)
+        return self._local[settings]
 
     def render(self, jobs: Sequence[Job],
-               progress: Callable[[int, int], None] | None = None) -> list[np.ndarray]:
+               progress: Callable[[int, int], None] | None = None,
+               settings: RenderSettings | None = None) -> list[np.ndarray]:
         """Images for ``jobs`` in order; ``progress(done, total)`` as chunks finish."""
+        settings = settings or self.settings
         total = len(jobs)
         if self.workers == 1 or total <= self.chunk:
-            renderer = self._local_renderer()
+            renderer = self._local_renderer(settings)
             out = []
             for i, (q, v) in enumerate(jobs):
                 out.append(renderer.render(q, v))
@@ -88,7 +95,7 @@ class RenderPool:
             ctx = mp.get_context("spawn")
             self._pool = ctx.Pool(self.workers, initializer=_init,
                                   initargs=(_robot_recipe(self.robot), self.settings))
-        chunks = [list(jobs[i:i + self.chunk]) for i in range(0, total, self.chunk)]
+        chunks = [(settings, list(jobs[i:i + self.chunk])) for i in range(0, total, self.chunk)]
         results: list[np.ndarray] = []
         for images in self._pool.imap(_render_chunk, chunks):
             results.extend(images)
@@ -101,9 +108,9 @@ class RenderPool:
         if pool is not None:
             pool.terminate()
             pool.join()
-        local, self._local = getattr(self, "_local", None), None
-        if local is not None:
-            local.close()
+        local, self._local = getattr(self, "_local", None) or {}, {}
+        for renderer in local.values():
+            renderer.close()
 
     def __enter__(self) -> RenderPool:
         return self

@@ -90,15 +90,15 @@
   <actuator>
     <position name="torso_yaw" joint="torso_yaw"/>
     <position name="head_pan" joint="head_pan" kp="10"/>
-    <position name="head_tilt" joint="head_tilt" kp="10"/>
+    <position name="head_tilt" joint="head_tilt" kp="40"/>
     <position name="left_shoulder_pitch" joint="left_shoulder_pitch"/>
     <position name="left_shoulder_roll" joint="left_shoulder_roll"/>
     <position name="left_elbow" joint="left_elbow" kp="20"/>
-    <position name="left_wrist" joint="left_wrist" kp="5"/>
+    <position name="left_wrist" joint="left_wrist" kp="15"/>
     <position name="right_shoulder_pitch" joint="right_shoulder_pitch"/>
     <position name="right_shoulder_roll" joint="right_shoulder_roll"/>
     <position name="right_elbow" joint="right_elbow" kp="20"/>
-    <position name="right_wrist" joint="right_wrist" kp="5"/>
+    <position name="right_wrist" joint="right_wrist" kp="15"/>
   </actuator>
 
   <keyframe>
