@@ -24,6 +24,10 @@ from crisp.cache import atomic_write_bytes
 from crisp.errors import ArtifactError, BudgetExceeded, CrispError
 from crisp.secrets import scrub, scrub_obj
 
+# fdatasync flushes the appended bytes and the file size (all a reader needs) and
+# skips timestamps, at a fraction of fsync's cost.
+_sync = getattr(os, "fdatasync", os.fsync)
+
 
 @attrs.frozen
 class StageTotals:
@@ -281,7 +285,7 @@ class Ledger:
                 with open(self.path, "a", encoding="utf-8") as f:
                     f.write(data)
                     f.flush()
-                    os.fsync(f.fileno())
+                    _sync(f.fileno())
             except OSError as e:
                 raise ArtifactError(f"cannot append to ledger {self.path}: {e}") from e
             self._account(line)

@@ -32,6 +32,21 @@ def test_png_roundtrip_keeps_rgb_order():
 
 
 @pytest.mark.parametrize(
+    "shape", [(7, 5), (7, 5, 1), (7, 5, 3), (7, 5, 4), (1, 1, 3), (64, 300, 3)]
+)
+def test_png_encoder_roundtrips_exactly(shape):
+    import cv2
+
+    arr = np.random.default_rng(3).integers(0, 256, shape, dtype=np.uint8)
+    back = cv2.imdecode(np.frombuffer(encode_png(arr), np.uint8), cv2.IMREAD_UNCHANGED)
+    if len(shape) == 3 and shape[2] == 3:
+        back = cv2.cvtColor(back, cv2.COLOR_BGR2RGB)
+    elif len(shape) == 3 and shape[2] == 4:
+        back = cv2.cvtColor(back, cv2.COLOR_BGRA2RGBA)
+    assert back.reshape(shape).tolist() == arr.tolist()
+
+
+@pytest.mark.parametrize(
     "bad", [b"GIF89a", np.zeros((4, 4), np.float32), np.zeros((2, 2, 5), np.uint8), 3]
 )
 def test_bad_images_are_rejected_with_a_clear_error(bad):

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import base64
 import hashlib
+import struct
+import zlib
 from typing import Any
 
 from crisp.errors import CrispError
@@ -46,18 +48,37 @@ def encode_png(image: Any) -> bytes:
             f"image array has dtype {image.dtype} and shape {image.shape}; "
             "expected uint8 with shape HxW, HxWx3 or HxWx4"
         )
-    import cv2
-
     arr = np.ascontiguousarray(image)
-    if arr.ndim == 3 and arr.shape[2] == 3:
-        arr = cv2.cvtColor(arr, cv2.COLOR_RGB2BGR)
-    elif arr.ndim == 3 and arr.shape[2] == 4:
-        arr = cv2.cvtColor(arr, cv2.COLOR_RGBA2BGRA)
-    # Compression level 1: PNGs are hashed and sent, not archived; speed matters more.
-    ok, buf = cv2.imencode(".png", arr, [cv2.IMWRITE_PNG_COMPRESSION, 1])
-    if not ok:
-        raise CrispError(f"OpenCV could not encode an image of shape {image.shape} as PNG")
-    return buf.tobytes()
+    return _png_bytes(arr if arr.ndim == 3 else arr[:, :, None])
+
+
+def _chunk(tag: bytes, data: bytes) -> bytes:
+    return struct.pack(">I", len(data)) + tag + data + struct.pack(">I", zlib.crc32(tag + data))
+
+
+def _png_bytes(arr: Any) -> bytes:
+    """Encode an HxWxC uint8 array (C in 1, 3, 4) as an 8-bit PNG.
+
+    Every row uses PNG's "Sub" filter (each byte minus the byte one pixel to its
+    left), computed with numpy, and the stream is deflated with zlib's RLE
+    strategy at level 1: rendered frames (flat regions, smooth shading) become
+    long runs of zeros, so this is both fast and compact.
+    """
+    import numpy as np
+
+    h, w, c = arr.shape
+    if h == 0 or w == 0:
+        raise CrispError(f"cannot encode an empty image of shape {arr.shape}")
+    rows = arr.reshape(h, w * c)
+    filtered = np.empty((h, w * c + 1), np.uint8)
+    filtered[:, 0] = 1  # filter type Sub
+    filtered[:, 1 : c + 1] = rows[:, :c]
+    np.subtract(rows[:, c:], rows[:, :-c], out=filtered[:, c + 1 :])  # wraps mod 256
+    packer = zlib.compressobj(1, zlib.DEFLATED, 15, 9, zlib.Z_RLE)
+    idat = packer.compress(filtered.tobytes()) + packer.flush()
+    color_type = {1: 0, 3: 2, 4: 6}[c]
+    header = struct.pack(">IIBBBBB", w, h, 8, color_type, 0, 0, 0)
+    return PNG_SIGNATURE + _chunk(b"IHDR", header) + _chunk(b"IDAT", idat) + _chunk(b"IEND", b"")
 
 
 def sha256_hex(data: bytes) -> str:

@@ -324,10 +324,13 @@ class LiteLLMClient(VLMClient):
                 f"model '{self._model}' returned no choices for stage '{request.stage}'"
             ) from None
         usage = getattr(resp, "usage", None)
-        try:
-            cost = float(litellm.completion_cost(completion_response=resp))
-        except Exception:
-            cost = None
+        hidden = getattr(resp, "_hidden_params", None) or {}
+        cost = hidden.get("response_cost")
+        if cost is None and "response_cost" not in hidden:  # LiteLLM did not try to price it
+            try:
+                cost = float(litellm.completion_cost(completion_response=resp))
+            except Exception:
+                cost = None
         reply = Reply(
             str(text),
             model=str(getattr(resp, "model", None) or self._model),

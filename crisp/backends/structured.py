@@ -8,6 +8,7 @@ error a bounded number of times before raising :class:`ModelOutputError`.
 
 from __future__ import annotations
 
+import functools
 import json
 import re
 from typing import Any
@@ -139,6 +140,20 @@ def parse_json_reply(text: str, *, stage: str = "") -> Any:
     )
 
 
+@functools.lru_cache(maxsize=64)
+def _validator(schema_json: str) -> Any:
+    """A checked validator for a schema (cached: checking a schema costs milliseconds)."""
+    import jsonschema
+
+    schema = json.loads(schema_json)
+    cls = jsonschema.validators.validator_for(schema)
+    try:
+        cls.check_schema(schema)
+    except jsonschema.SchemaError as e:
+        raise CrispError(f"the request's JSON schema is invalid: {e.message}") from None
+    return cls(schema)
+
+
 def validate(value: Any, schema: dict[str, Any] | None) -> list[str]:
     """Human-readable schema violations of ``value`` (empty when valid).
 
@@ -147,15 +162,9 @@ def validate(value: Any, schema: dict[str, Any] | None) -> list[str]:
     """
     if schema is None:
         return []
-    import jsonschema
-
-    cls = jsonschema.validators.validator_for(schema)
-    try:
-        cls.check_schema(schema)
-    except jsonschema.SchemaError as e:
-        raise CrispError(f"the request's JSON schema is invalid: {e.message}") from None
+    validator = _validator(json.dumps(schema, sort_keys=True))
     errors = []
-    for err in sorted(cls(schema).iter_errors(value), key=lambda e: list(e.path)):
+    for err in sorted(validator.iter_errors(value), key=lambda e: list(e.path)):
         where = "$" + "".join(f"[{p!r}]" if isinstance(p, str) else f"[{p}]" for p in err.path)
         errors.append(f"at {where}: {err.message}")
         if len(errors) >= 10:
