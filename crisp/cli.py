@@ -30,6 +30,10 @@ class Progress:
         self._last = -1
 
     def __call__(self, done: int, total: int) -> None:
+        if not getattr(self.stream, "isatty", lambda: False)():
+            if done >= total:  # logs get one line per bar, not a stream of redraws
+                self.stream.write(f"{self.label}: {done}/{total}\n")
+            return
         width = 30
         filled = int(width * done / max(total, 1))
         pct = int(100 * done / max(total, 1))
@@ -88,9 +92,9 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _extra_commands() -> list[Callable[[argparse._SubParsersAction], None]]:
-    from crisp import render_cmd
+    from crisp import generate_cmd, render_cmd
 
-    return [render_cmd.register]
+    return [render_cmd.register, generate_cmd.register]
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -15,13 +15,13 @@ import json
 import math
 import operator
 import os
-import tempfile
 from collections.abc import Iterator, Mapping
 from typing import Any
 
 import attrs
 
 from crisp.errors import ProgramError, close_matches
+from crisp.fileio import write_text_atomic
 
 TIME_TOL = 1e-9
 """Seconds by which one step may start before the previous one ends (rounding)."""
@@ -135,21 +135,6 @@ def loads(text: str, what: str) -> Any:
         raise ProgramError(
             f"{what}: invalid JSON at line {e.lineno}, column {e.colno}: {e.msg}"
         ) from None
-
-
-def write_text_atomic(path: str | os.PathLike[str], text: str) -> None:
-    """Write ``text`` to ``path`` through a temporary file and :func:`os.replace`."""
-    path = os.fspath(path)
-    folder = os.path.dirname(os.path.abspath(path))
-    fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=".part", dir=folder)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            f.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
 
 
 class FrozenMap(Mapping[str, float]):

@@ -126,6 +126,8 @@ class RobotProfile:
         keyframe: the model keyframe used for the default pose, or ``""``.
         morphology: a text summary in the paper's style.
         warnings: things a user should know (unlimited joints, clipped defaults...).
+        model_morphology: an optional model-written summary (the paper's LLM analyzer),
+            given the deterministic facts; ``""`` when no model was asked.
 
     >>> p = RobotProfile(robot="r", source="r.xml", joints=())
     >>> p.joint_names
@@ -145,6 +147,12 @@ class RobotProfile:
     keyframe: str = ""
     morphology: str = ""
     warnings: tuple[str, ...] = attrs.field(default=(), converter=tuple)
+    model_morphology: str = ""
+
+    @property
+    def summary(self) -> str:
+        """The morphology text later stages see: the model-written one when there is one."""
+        return self.model_morphology or self.morphology
 
     @property
     def joint_names(self) -> tuple[str, ...]:

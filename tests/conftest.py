@@ -9,6 +9,10 @@ _SHARED = Path(__file__).resolve().parents[2] / "shared" / "menagerie"
 if "MENAGERIE_ROOT" not in os.environ and _SHARED.is_dir():
     os.environ["MENAGERIE_ROOT"] = str(_SHARED)
 os.environ.setdefault("MUJOCO_GL", "egl")
+if "CRISP_CACHE_DIR" not in os.environ:  # tests never write outside temporary folders
+    import tempfile
+
+    os.environ["CRISP_CACHE_DIR"] = tempfile.mkdtemp(prefix="crisp-test-cache-")
 
 MENAGERIE = Path(os.environ.get("MENAGERIE_ROOT", "/nonexistent"))
 DUCK = MENAGERIE / "open_duck_mini_v2"
