@@ -7,7 +7,7 @@
 
 from crisp.backends.litellm import LiteLLMClient
 from crisp.backends.mujoco import MujocoSimulator
-from crisp.backends.render import RenderSettings, Renderer
+from crisp.backends.render import Renderer, RenderSettings
 from crisp.backends.scripted import ScriptedVLM
 from crisp.backends.simulator import Playback, Simulator
 from crisp.backends.structured import aask_json, ask_json

@@ -39,6 +39,8 @@ def render_program(
     fps: float = 30.0,
     size: tuple[int, int] = (480, 360),
     gif: bool = False,
+    rate_hz: float = 60.0,
+    max_per_step: int = 4,
     simulator: MujocoSimulator | None = None,
     progress: Callable[[str], Callable[[int, int], None] | None] = lambda label: None,
 ) -> RenderResult:
@@ -47,7 +49,7 @@ def render_program(
     out = ensure_writable_dir(out_dir)
     robot = Robot.load(robot)
     program = program.validate(robot.profile)
-    trajectory = program_to_trajectory(program, robot.profile)
+    trajectory = program_to_trajectory(program, robot.profile, rate_hz=rate_hz)
     trajectory.to_csv(out / "trajectory.csv")
     trajectory.to_json(out / "trajectory.json")
     own = simulator is None
@@ -60,7 +62,7 @@ def render_program(
         if gif:
             write_gif(frames[::2], out / "video.gif", fps=fps / 2)
         log = capture_visual_log(sim, playback, trajectory, program, out,
-                                 progress=progress("keyframes"))
+                                 max_per_step=max_per_step, progress=progress("keyframes"))
     finally:
         if own:
             sim.close()

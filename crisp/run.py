@@ -197,7 +197,8 @@ class Run:
 
         result = self._timed(
             "playback", render_program, robot, program, d, physics=p.config.physics,
-            fps=p.config.fps, simulator=sim, progress=lambda label: self._tick(label))
+            fps=p.config.fps, rate_hz=p.config.rate_hz, max_per_step=p.config.keyframes_per_step,
+            simulator=sim, progress=lambda label: self._tick(label))
         return Behavior(run_dir=d, profile=profile, plan=plan, program=result.program,
                         trajectory=result.trajectory, visual_log=result.visual_log,
                         video=result.video, totals={})

@@ -77,7 +77,7 @@ class Simulator(abc.ABC):
         """A close view of the parts ``joints`` move, fitted over ``poses``."""
         return self.observer
 
-    def close(self) -> None:
+    def close(self) -> None:  # noqa: B027 - a no-op hook subclasses may override
         """Release rendering resources (idempotent)."""
 
     def __enter__(self):
