@@ -30,9 +30,13 @@ def wave_program(cycles=2.0, amplitude=0.5, target=None):
 
 
 def velocity_changes_sign_at(x, i):
-    """The nearest nonzero changes before and after sample i have opposite signs."""
-    before = next((x[k] - x[k - 1] for k in range(i, 0, -1) if x[k] != x[k - 1]), 0.0)
-    after = next((x[k + 1] - x[k] for k in range(i, len(x) - 1) if x[k + 1] != x[k]), 0.0)
+    """The nearest changes before and after sample i that exceed the keyframe module's
+    velocity tolerance have opposite signs."""
+    from crisp.keyframes import VELOCITY_TOL
+
+    before = next((x[k] - x[k - 1] for k in range(i, 0, -1) if abs(x[k] - x[k - 1]) > VELOCITY_TOL), 0.0)
+    after = next((x[k + 1] - x[k] for k in range(i, len(x) - 1) if abs(x[k + 1] - x[k]) > VELOCITY_TOL),
+                 0.0)
     return before * after < 0
 
 
