@@ -34,12 +34,12 @@ from crisp.motion import (
     Plan,
     Step,
     StepMotion,
-    step_motion_schema,
 )
 from crisp.pipeline import Pipeline, PipelineConfig
 from crisp.profile import Follower, Joint, RobotProfile, Uncommandable
 from crisp.robot import Robot
 from crisp.safety import SafetyReport, safety_report
+from crisp.schema import step_motion_schema
 from crisp.stages.analyzer import Analyzer
 from crisp.stages.codegen import JointCodeGenerator
 from crisp.stages.planner import Planner, Translation

@@ -12,258 +12,31 @@ one step's reply, generated from the same records.
 from __future__ import annotations
 
 import json
-import math
 import operator
 import os
-from collections.abc import Iterator, Mapping
+from collections.abc import Mapping
 from typing import Any
 
 import attrs
 
 from crisp.errors import ProgramError, close_matches
 from crisp.fileio import write_text_atomic
+from crisp.plan import Plan, Step
+from crisp.records import (
+    MAX_OSCILLATION_HZ,
+    SECONDS,
+    FrozenMap,
+    _where,
+    as_index,
+    as_number,
+    check_keys,
+    check_span,
+    check_timeline,
+    fmt,
+    loads,
+)
 
-TIME_TOL = 1e-9
-"""Seconds by which one step may start before the previous one ends (rounding)."""
-
-MAX_OSCILLATION_HZ = 5.0
-"""Fastest oscillation :meth:`MotionProgram.validate` accepts (social gestures are 0.5-3 Hz)."""
-
-
-def fmt(x: float) -> str:
-    """A number for a message: ``1.0``, ``0.5``, ``0.333333``."""
-    return repr(round(float(x), 6))
-
-
-def as_number(value: Any, what: str) -> float:
-    """``value`` as a finite float, or a ProgramError that names ``what``."""
-    if isinstance(value, bool) or not isinstance(value, int | float):
-        raise ProgramError(f"{what} must be a number, got {value!r} ({type(value).__name__})")
-    out = float(value)
-    if not math.isfinite(out):
-        raise ProgramError(f"{what} must be a finite number, got {value!r}")
-    return out
-
-
-def as_index(value: Any, what: str) -> int:
-    """``value`` as a step number >= 1 (integral floats such as ``2.0`` accepted)."""
-    if isinstance(value, float) and value.is_integer():
-        value = int(value)
-    if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-        raise ProgramError(f"{what} must be a whole number >= 1, got {value!r}")
-    return value
-
-
-def _where(inst: Any) -> str:
-    k = getattr(inst, "index", None) or getattr(inst, "step", None)
-    return f"step {k}" if k is not None else "step"
-
-
-def _seconds(value: Any, inst: Any, field: attrs.Attribute) -> float:
-    return as_number(value, f"{_where(inst)}: {field.name} time (s)")
-
-
-SECONDS = attrs.Converter(_seconds, takes_self=True, takes_field=True)
-
-
-def check_span(k: int, start: float, end: float) -> None:
-    """Reject a step that starts before 0 or does not end after it starts."""
-    if start < 0:
-        raise ProgramError(
-            f"step {k} starts at {fmt(start)} s; times are seconds from the start, 0 or later"
-        )
-    if end < start:
-        raise ProgramError(f"step {k} ends ({fmt(end)} s) before it starts ({fmt(start)} s)")
-    if end == start:
-        raise ProgramError(
-            f"step {k} has no duration (starts and ends at {fmt(start)} s); "
-            "give it an end time after its start"
-        )
-
-
-def check_timeline(spans: list[tuple[int, float, float]], what: str) -> None:
-    """Steps numbered 1..n in order, none overlapping the previous one (gaps allowed)."""
-    if not spans:
-        raise ProgramError(f"{what} has no steps")
-    n = len(spans)
-    for pos, (k, _, _) in enumerate(spans, 1):
-        if k != pos:
-            numbers = ", ".join(str(s[0]) for s in spans)
-            raise ProgramError(
-                f"{what} steps must be numbered 1..{n} in order; the step at position {pos} "
-                f"is numbered {k} (numbers given: {numbers})"
-            )
-    for (k0, _, e0), (k1, s1, _) in zip(spans, spans[1:], strict=False):
-        if s1 < e0 - TIME_TOL:
-            raise ProgramError(
-                f"step {k1} starts at {fmt(s1)} s, before step {k0} ends at {fmt(e0)} s; "
-                f"steps must not overlap: start step {k1} at {fmt(e0)} s or later"
-            )
-
-
-def check_keys(data: Any, where: str, required: tuple[str, ...], optional: tuple[str, ...]) -> None:
-    """``data`` is a JSON object with all ``required`` keys and nothing unknown."""
-    if not isinstance(data, Mapping):
-        raise ProgramError(f"{where} must be a JSON object, got {type(data).__name__}")
-    allowed = required + optional
-    for key in data:
-        if key not in allowed:
-            hint = close_matches(str(key), allowed, n=1)
-            maybe = f" (did you mean {hint[0]!r}?)" if hint else ""
-            raise ProgramError(
-                f"{where} has unknown field {key!r}{maybe}; allowed: {', '.join(allowed)}"
-            )
-    missing = [k for k in required if k not in data]
-    if missing:
-        raise ProgramError(f"{where} is missing {', '.join(repr(m) for m in missing)}")
-
-
-def loads(text: str, what: str) -> Any:
-    """Parse JSON; bad syntax or a repeated key is a ProgramError naming ``what``, line, column."""
-
-    def pairs(items: list[tuple[str, Any]]) -> dict[str, Any]:
-        out: dict[str, Any] = {}
-        for key, value in items:
-            if key in out:
-                raise ProgramError(f"{what}: key {key!r} appears twice in one object; keep one")
-            out[key] = value
-        return out
-
-    try:
-        return json.loads(text, object_pairs_hook=pairs)
-    except json.JSONDecodeError as e:
-        raise ProgramError(
-            f"{what}: invalid JSON at line {e.lineno}, column {e.colno}: {e.msg}"
-        ) from None
-
-
-class FrozenMap(Mapping[str, float]):
-    """A read-only, hashable ``{joint: value}`` mapping (keeps insertion order).
-
-    >>> m = FrozenMap({"a": 1.0})
-    >>> m["a"], dict(m), hash(m) == hash(FrozenMap({"a": 1.0}))
-    (1.0, {'a': 1.0}, True)
-    """
-
-    __slots__ = ("_data",)
-
-    def __init__(self, data: Mapping[str, float] | None = None) -> None:
-        self._data: dict[str, float] = dict(data or {})
-
-    def __getitem__(self, key: str) -> float:
-        return self._data[key]
-
-    def __iter__(self) -> Iterator[str]:
-        return iter(self._data)
-
-    def __len__(self) -> int:
-        return len(self._data)
-
-    def __hash__(self) -> int:
-        return hash(tuple(sorted(self._data.items())))
-
-    def __eq__(self, other: object) -> bool:
-        if isinstance(other, Mapping):
-            return self._data == dict(other.items())
-        return NotImplemented
-
-    def __repr__(self) -> str:
-        return f"FrozenMap({self._data!r})"
-
-
-@attrs.frozen
-class Step:
-    """One timed step S_k of a behaviour plan.
-
-    Attributes:
-        index: 1-based position k in the plan.
-        description: what the robot does, e.g. "Rotate the waist slightly to the left".
-        start: start time in seconds from the beginning of the behaviour.
-        end: end time in seconds (after ``start``).
-
-    >>> Step(1, "Rotate the waist slightly to the left", 0.0, 1.0).duration
-    1.0
-    """
-
-    index: int = attrs.field(converter=lambda v: as_index(v, "step number"))
-    description: str = attrs.field()
-    start: float = attrs.field(converter=SECONDS)
-    end: float = attrs.field(converter=SECONDS)
-
-    @description.validator
-    def _check_description(self, attribute: attrs.Attribute, value: Any) -> None:
-        if not isinstance(value, str) or not value.strip():
-            raise ProgramError(f"step {self.index}: description must be non-empty text")
-
-    def __attrs_post_init__(self) -> None:
-        check_span(self.index, self.start, self.end)
-
-    @property
-    def duration(self) -> float:
-        """``end - start`` in seconds."""
-        return self.end - self.start
-
-    def to_dict(self) -> dict[str, Any]:
-        return {"step": self.index, "description": self.description,
-                "start": self.start, "end": self.end}
-
-    @classmethod
-    def from_dict(cls, data: Any) -> Step:
-        check_keys(data, "plan step", ("step", "description", "start", "end"), ())
-        return cls(data["step"], data["description"], data["start"], data["end"])
-
-
-@attrs.frozen
-class Plan:
-    """A behaviour plan: the robot-performable action and its ordered, timed steps.
-
-    Steps are numbered 1..n, each ends after it starts, and none starts before the
-    previous one ends. Gaps between steps are allowed (the robot holds its pose).
-
-    Attributes:
-        action: the action text the robot can perform, e.g. "Raise one arm and wave".
-        steps: the steps in order.
-
-    >>> p = Plan("Wave", (Step(1, "Raise the arm", 0, 1), Step(2, "Wave", 1, 3)))
-    >>> p.duration
-    3.0
-    """
-
-    action: str = attrs.field()
-    steps: tuple[Step, ...] = attrs.field(converter=tuple)
-
-    @action.validator
-    def _check_action(self, attribute: attrs.Attribute, value: Any) -> None:
-        if not isinstance(value, str) or not value.strip():
-            raise ProgramError("plan action must be non-empty text describing what the robot does")
-
-    def __attrs_post_init__(self) -> None:
-        for s in self.steps:
-            if not isinstance(s, Step):
-                raise ProgramError(f"plan steps must be Step records, got {type(s).__name__}")
-        check_timeline([(s.index, s.start, s.end) for s in self.steps], "plan")
-
-    @property
-    def duration(self) -> float:
-        """End time of the last step, in seconds."""
-        return self.steps[-1].end
-
-    def to_dict(self) -> dict[str, Any]:
-        return {"action": self.action, "steps": [s.to_dict() for s in self.steps]}
-
-    @classmethod
-    def from_dict(cls, data: Any) -> Plan:
-        check_keys(data, "plan", ("action", "steps"), ())
-        if not isinstance(data["steps"], list):
-            raise ProgramError("plan 'steps' must be a list of steps")
-        return cls(data["action"], [Step.from_dict(s) for s in data["steps"]])
-
-    def to_json(self) -> str:
-        return json.dumps(self.to_dict(), indent=2)
-
-    @classmethod
-    def from_json(cls, text: str) -> Plan:
-        return cls.from_dict(loads(text, "plan"))
+__all__ = ["Clip", "FrozenMap", "MotionProgram", "Oscillation", "Plan", "Step", "StepMotion"]
 
 
 def _positive(value: Any, inst: Any, field: attrs.Attribute) -> float | None:
@@ -698,62 +471,3 @@ class MotionProgram:
             return cls.from_dict(data)
         except ProgramError as e:
             raise ProgramError(f"{where}: {e}") from None
-
-
-def step_motion_schema(
-    joint_names: list[str] | tuple[str, ...],
-    limits: Mapping[str, tuple[float, float]] | None = None,
-) -> dict[str, Any]:
-    """JSON Schema (draft 2020-12 subset) of one step's reply, built from the records.
-
-    ``limits`` optionally adds ``minimum``/``maximum`` per target joint. "Exactly one
-    of cycles or frequency_hz" is not expressed in the schema (providers reject
-    ``oneOf``); :class:`Oscillation` enforces it when the reply is parsed.
-    """
-    names = list(joint_names)
-    if not names:
-        raise ProgramError("step_motion_schema needs at least one joint name")
-    sm, osc = attrs.fields_dict(StepMotion), attrs.fields_dict(Oscillation)
-
-    def doc(field: attrs.Attribute) -> str:
-        return field.metadata.get("doc", field.name)
-
-    target_props = {}
-    for n in names:
-        prop: dict[str, Any] = {"type": "number"}
-        if limits and n in limits:
-            prop["minimum"], prop["maximum"] = (float(x) for x in limits[n])
-        target_props[n] = prop
-    positive = {"type": "number", "exclusiveMinimum": 0}
-    return {
-        "$schema": "https://json-schema.org/draft/2020-12/schema",
-        "title": "StepMotion",
-        "type": "object",
-        "properties": {
-            "step": {"type": "integer", "minimum": 1, "description": doc(sm["step"])},
-            "description": {"type": "string", "description": doc(sm["description"])},
-            "targets": {
-                "type": "object", "description": doc(sm["targets"]),
-                "properties": target_props, "propertyNames": {"enum": names},
-                "additionalProperties": False,
-            },
-            "oscillations": {
-                "type": "array", "description": doc(sm["oscillations"]),
-                "items": {
-                    "type": "object",
-                    "description": "give exactly one of cycles or frequency_hz",
-                    "properties": {
-                        "joint": {"type": "string", "enum": names,
-                                  "description": doc(osc["joint"])},
-                        "amplitude": {**positive, "description": doc(osc["amplitude"])},
-                        "cycles": {**positive, "description": doc(osc["cycles"])},
-                        "frequency_hz": {**positive, "description": doc(osc["frequency_hz"])},
-                    },
-                    "required": ["joint", "amplitude"],
-                    "additionalProperties": False,
-                },
-            },
-        },
-        "required": ["step", "targets", "oscillations"],
-        "additionalProperties": False,
-    }

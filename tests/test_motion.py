@@ -21,8 +21,8 @@ from crisp.motion import (
     Plan,
     Step,
     StepMotion,
-    step_motion_schema,
 )
+from crisp.schema import step_motion_schema
 
 FAST = settings(max_examples=40, deadline=None)
 

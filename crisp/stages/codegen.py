@@ -17,8 +17,9 @@ import attrs
 
 from crisp.backends.vlm import ImagePart, Message, Request, VLMClient
 from crisp.errors import ProgramError, UnknownNameError, close_matches
-from crisp.motion import MotionProgram, Plan, Step, StepMotion, step_motion_schema
+from crisp.motion import MotionProgram, Plan, Step, StepMotion
 from crisp.profile import RobotProfile
+from crisp.schema import step_motion_schema
 from crisp.stages.common import ask_record, prompt
 from crisp.visual_dictionary import VisualDictionary
 
