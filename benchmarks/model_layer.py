@@ -34,9 +34,10 @@ from fake_openai import FakeOpenAI, FakeResponse  # noqa: E402
 
 from crisp.backends.images import encode_png, png_data_uri  # noqa: E402
 from crisp.backends.litellm import LiteLLMClient, import_litellm  # noqa: E402
+from crisp.backends.recording import RecordingClient  # noqa: E402
 from crisp.backends.structured import ask_json  # noqa: E402
 from crisp.backends.vlm import Message, Request  # noqa: E402
-from crisp.ledger import Ledger, RecordingClient  # noqa: E402
+from crisp.ledger import Ledger  # noqa: E402
 
 SCHEMA = {"type": "object", "properties": {"score": {"type": "integer"}}, "required": ["score"]}
 

@@ -26,7 +26,8 @@ from crisp.errors import (
     UnknownNameError,
 )
 from crisp.keyframes import KeyframeTime, select_keyframes, temporal_samples
-from crisp.ledger import Budget, Ledger, LedgerTotals, RecordingClient, StageTotals
+from crisp.backends.recording import RecordingClient
+from crisp.ledger import Budget, Ledger, LedgerTotals, StageTotals
 from crisp.motion import (
     Clip,
     MotionProgram,

@@ -8,7 +8,8 @@ from crisp.backends.scripted import ScriptedVLM
 from crisp.backends.structured import ask_json
 from crisp.backends.vlm import ImagePart, Message, Reply, Request
 from crisp.errors import ArtifactError, BudgetExceeded, CrispError, TransientModelError
-from crisp.ledger import Budget, Ledger, LedgerTotals, RecordingClient
+from crisp.backends.recording import RecordingClient
+from crisp.ledger import Budget, Ledger, LedgerTotals
 from crisp.secrets import REDACTED, scrub, scrub_obj
 
 

@@ -13,7 +13,8 @@ from crisp.backends.litellm import LiteLLMClient, parse_retry_after
 from crisp.backends.structured import ask_json
 from crisp.backends.vlm import ImagePart, Message, Request
 from crisp.errors import CrispError, ModelCallError, ModelOutputError, TransientModelError
-from crisp.ledger import Ledger, RecordingClient
+from crisp.backends.recording import RecordingClient
+from crisp.ledger import Ledger
 
 KEY = "sk-test-DONOTLEAK0123456789"
 SCHEMA = {
