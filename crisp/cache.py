@@ -11,7 +11,6 @@ from __future__ import annotations
 import hashlib
 import json
 import os
-import tempfile
 from pathlib import Path
 from typing import Any
 
@@ -19,27 +18,10 @@ import attrs
 
 from crisp.backends.vlm import Reply, Request
 from crisp.errors import CrispError
+from crisp.fileio import write_bytes_atomic
 from crisp.secrets import scrub_obj
 
 KEY_VERSION = 1
-
-
-def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> None:
-    """Write ``data`` to ``path`` via a temporary file in the same directory and
-    ``os.replace``, so readers see the old file or the whole new one."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
 
 
 def cache_key(model: str, request: Request, temperature: float, **extra: Any) -> str:
@@ -126,7 +108,7 @@ class ReplyCache:
         entry = scrub_obj({"key": key, "stage": stage, "reply": reply.to_dict()})
         data = json.dumps(entry, ensure_ascii=False).encode("utf-8")
         try:
-            atomic_write_bytes(self.path(key), data)
+            write_bytes_atomic(self.path(key), data, durable=False)
         except OSError as e:
             raise CrispError(
                 f"cannot write cache entry under {self.directory}: {e}; "

@@ -13,8 +13,11 @@ import numpy as np
 from crisp.errors import ArtifactError
 
 
-def write_bytes_atomic(path: str | os.PathLike[str], data: bytes) -> Path:
-    """Write ``data`` to ``path`` through a temporary file in the same folder."""
+def write_bytes_atomic(path: str | os.PathLike[str], data: bytes, *, durable: bool = True) -> Path:
+    """Write ``data`` to ``path`` through a temporary file in the same folder.
+
+    ``durable`` also fsyncs before the rename (artifacts); a cache can skip it.
+    """
     path = Path(path)
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
@@ -24,8 +27,9 @@ def write_bytes_atomic(path: str | os.PathLike[str], data: bytes) -> Path:
     try:
         with os.fdopen(fd, "wb") as fh:
             fh.write(data)
-            fh.flush()
-            os.fsync(fh.fileno())
+            if durable:
+                fh.flush()
+                os.fsync(fh.fileno())
         os.replace(tmp, path)
     except OSError as err:
         Path(tmp).unlink(missing_ok=True)
@@ -43,12 +47,9 @@ def write_json_atomic(path: str | os.PathLike[str], data: Any) -> Path:
 
 def png_bytes(image: np.ndarray) -> bytes:
     """PNG encoding of an RGB (H, W, 3) uint8 image."""
-    import cv2
+    from crisp.backends.images import encode_png
 
-    ok, buf = cv2.imencode(".png", np.ascontiguousarray(image[..., ::-1]))
-    if not ok:
-        raise ArtifactError("PNG encoding failed")
-    return buf.tobytes()
+    return encode_png(image)
 
 
 def write_png_atomic(path: str | os.PathLike[str], image: np.ndarray) -> Path:

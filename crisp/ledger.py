@@ -20,8 +20,8 @@ from typing import Any
 import attrs
 
 from crisp.backends.vlm import Reply, Request
-from crisp.cache import atomic_write_bytes
 from crisp.errors import ArtifactError, BudgetExceeded
+from crisp.fileio import write_bytes_atomic
 from crisp.secrets import scrub, scrub_obj
 
 # fdatasync flushes the appended bytes and the file size (all a reader needs) and
@@ -276,7 +276,7 @@ class Ledger:
             for img in request.images:
                 target = self.images_dir / f"{img.sha256}.png"
                 if not target.exists():
-                    atomic_write_bytes(target, img.png)
+                    write_bytes_atomic(target, img.png)
         with self._lock:
             self._seq += 1
             line["seq"] = self._seq

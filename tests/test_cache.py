@@ -3,7 +3,8 @@ import json
 import numpy as np
 
 from crisp.backends.vlm import Message, Reply, Request
-from crisp.cache import ReplyCache, atomic_write_bytes, cache_key
+from crisp.cache import ReplyCache, cache_key
+from crisp.fileio import write_bytes_atomic
 
 
 def _req(text="q", img_seed=1, **kw):
@@ -60,7 +61,7 @@ def test_refresh_and_corrupt_entries(tmp_path):
 
 def test_atomic_write_replaces_whole_file(tmp_path):
     p = tmp_path / "sub" / "f.json"
-    atomic_write_bytes(p, b'{"a": 1}')
-    atomic_write_bytes(p, b'{"a": 2}')
+    write_bytes_atomic(p, b'{"a": 1}')
+    write_bytes_atomic(p, b'{"a": 2}', durable=False)
     assert json.loads(p.read_text()) == {"a": 2}
     assert [x.name for x in p.parent.iterdir()] == ["f.json"]
