@@ -7,6 +7,7 @@
 
 from crisp.backends.litellm import LiteLLMClient
 from crisp.backends.mujoco import MujocoSimulator
+from crisp.backends.recording import RecordingClient
 from crisp.backends.render import Renderer, RenderSettings
 from crisp.backends.scripted import ScriptedVLM
 from crisp.backends.simulator import Playback, Simulator
@@ -26,7 +27,6 @@ from crisp.errors import (
     UnknownNameError,
 )
 from crisp.keyframes import KeyframeTime, select_keyframes, temporal_samples
-from crisp.backends.recording import RecordingClient
 from crisp.ledger import Budget, Ledger, LedgerTotals, StageTotals
 from crisp.motion import (
     Clip,

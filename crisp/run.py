@@ -16,10 +16,10 @@ from typing import Any
 
 import attrs
 
+from crisp.backends.recording import RecordingClient
 from crisp.behavior import Behavior
 from crisp.errors import ArtifactError, CrispError
 from crisp.fileio import ensure_writable_dir, write_json_atomic
-from crisp.backends.recording import RecordingClient
 from crisp.ledger import Ledger
 from crisp.motion import MotionProgram, Plan
 from crisp.render_cmd import render_program
