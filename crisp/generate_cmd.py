@@ -57,7 +57,7 @@ def run_generate(args: argparse.Namespace) -> int:
 
     pipeline = Pipeline.from_model(args.model, api_base=args.api_base,
                                    codegen_model=args.codegen_model, config=_config(args),
-                                   cache_dir=None if args.no_cache else None)
+                                   reply_cache=not args.no_cache, refresh=args.refresh)
     progress = StageProgress()
     if args.resume:
         behavior = pipeline.resume(args.resume, progress=progress)
@@ -113,7 +113,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--budget-calls", type=int, help="stop after this many model calls")
     p.add_argument("--budget-images", type=int, help="stop before sending more images than this")
     p.add_argument("--budget-cost", type=float, help="stop once this many US dollars are spent")
-    p.add_argument("--no-cache", action="store_true", help="do not reuse cached replies")
+    p.add_argument("--no-cache", action="store_true", help="do not read or write the reply cache")
+    p.add_argument("--refresh", action="store_true",
+                   help="ask the model again even when a reply is cached (and update the cache)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--size", type=parse_size, default=(480, 360))
     p.add_argument("--physics", action="store_true", help="play with actuators (fixed base)")

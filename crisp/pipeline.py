@@ -97,7 +97,8 @@ class Pipeline:
     @classmethod
     def from_model(cls, model: str = "gpt-4o", *, api_base: str | None = None,
                    codegen_model: str | None = None, config: PipelineConfig | None = None,
-                   cache_dir: Path | None = None, **client_options: Any) -> Pipeline:
+                   cache_dir: Path | None = None, reply_cache: bool = True, refresh: bool = False,
+                   **client_options: Any) -> Pipeline:
         """The paper's setup over LiteLLM: ``Pipeline.from_model("gpt-4o")`` (temperature 0).
 
         Args:
@@ -105,10 +106,18 @@ class Pipeline:
                 "ollama/llava", "openai/<name>" with ``api_base`` for vLLM/llama.cpp).
             api_base: URL of an OpenAI-compatible server.
             codegen_model: a different (vision) model for the Joint Code Generator.
+            cache_dir: crisp's cache (default ``$CRISP_CACHE_DIR`` or ``~/.cache/crisp``).
+            reply_cache: answer identical requests from ``<cache_dir>/replies`` (at
+                temperature 0 a re-run then reproduces its artifacts at no cost).
+            refresh: ask the model even when a reply is cached, and overwrite it.
             client_options: passed to :class:`~crisp.backends.litellm.LiteLLMClient`.
         """
         from crisp.backends.litellm import LiteLLMClient
+        from crisp.stages.analyzer import default_cache_dir
 
+        if reply_cache:
+            client_options.setdefault("cache_dir", Path(cache_dir or default_cache_dir()) / "replies")
+        client_options.setdefault("refresh", refresh)
         planner = LiteLLMClient(model, api_base=api_base, **client_options)
         codegen = (LiteLLMClient(codegen_model, api_base=api_base, **client_options)
                    if codegen_model else planner)
