@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import json
 import os
 from pathlib import Path
 
@@ -39,7 +40,12 @@ def _print_result(behavior, scripted: bool) -> None:
     print(f"totals{label}: {run.get('calls', 0)} calls, {run.get('images', 0)} images, "
           f"{run.get('tokens_in') or 0}+{run.get('tokens_out') or 0} tokens, cost "
           + (f"${cost:.4f}" if not unknown else f"${cost:.4f} + {unknown} calls of unknown cost")
-          + f", {behavior.totals.get('wall_s', 0.0):.1f} s in model calls")
+          )
+    try:
+        seconds = json.loads((Path(behavior.run_dir) / "run.json").read_text())["stage_seconds"]
+        print("time:      " + ", ".join(f"{k} {v:.1f} s" for k, v in seconds.items()))
+    except (OSError, ValueError, KeyError):
+        pass
 
 
 def _config(args: argparse.Namespace):
