@@ -166,7 +166,7 @@ class Run:
         settings = sim.presets["critic"] if hasattr(sim, "presets") else None
         profile, dictionary = self._timed(
             "analyzer", analyzer, robot, d / "visual_dictionary", settings,
-            getattr(sim, "_pool", None), self._tick("visual dictionary"))
+            getattr(sim, "pool", None), self._tick("visual dictionary"))
         write_json_atomic(d / "profile.json", profile.to_dict())
         robot = attrs.evolve(robot, profile=profile)
 

@@ -106,6 +106,21 @@ def joint_image(joint: Joint, values: tuple[float, float, float],
     return label(body, title, band=30, dark=False)
 
 
+def _jobs(robot, settings: RenderSettings):
+    """Render jobs (the default full view once, then per joint: -/+ full, 3 zooms)."""
+    observer = observer_view(robot, settings.aspect)
+    plans = []
+    jobs: list[tuple[np.ndarray, CameraView]] = [(robot.qpos(), observer)]
+    for joint in robot.profile.joints:
+        values = joint.samples(SAMPLE_FRACTION)
+        poses = [{joint.name: v} for v in values]
+        zoom = zoom_view(robot, [joint.body], poses, settings.aspect, observer)
+        qs = [robot.qpos(p) for p in poses]
+        plans.append((joint, values, zoom, len(jobs)))
+        jobs += [(qs[0], observer), (qs[2], observer)] + [(q, zoom) for q in qs]
+    return jobs, plans, observer
+
+
 def build_visual_dictionary(
     robot,
     out_dir: str | Path,
@@ -121,22 +136,12 @@ def build_visual_dictionary(
     """
     settings = settings or RenderSettings.preset("critic")
     out = Path(out_dir)
-    observer = observer_view(robot, settings.aspect)
-    default_q = robot.qpos()
-    plans = []
-    jobs: list[tuple[np.ndarray, CameraView]] = [(default_q, observer)]
-    for joint in robot.profile.joints:
-        values = joint.samples(SAMPLE_FRACTION)
-        poses = [{joint.name: v} for v in values]
-        zoom = zoom_view(robot, [joint.body], poses, settings.aspect, observer)
-        qs = [robot.qpos(p) for p in poses]
-        first = len(jobs)
-        jobs += [(qs[0], observer), (qs[2], observer)] + [(q, zoom) for q in qs]
-        plans.append((joint, values, zoom, first))
     own_pool = pool is None
     pool = pool or RenderPool(robot, settings, workers=workers)
     try:
-        images = pool.render(jobs, progress=progress)
+        pool.start()  # workers start up while the cameras are fitted
+        jobs, plans, observer = _jobs(robot, settings)
+        images = pool.render(jobs, progress=progress, settings=settings)
     finally:
         if own_pool:
             pool.close()

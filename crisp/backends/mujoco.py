@@ -37,8 +37,9 @@ class MujocoSimulator(Simulator):
             "critic": RenderSettings.preset(critic_preset, *size),
             "video": RenderSettings.preset(video_preset, *size),
         }
-        self.observer = observer_view(robot, size[0] / size[1])
         self._pool = RenderPool(robot, self.presets["critic"], workers=workers)
+        self._pool.start()  # workers load the robot while we analyse and plan
+        self.observer = observer_view(robot, size[0] / size[1])
 
     # -- playback -----------------------------------------------------------------------
     def play(self, trajectory, *, physics: bool = False) -> Playback:
@@ -121,6 +122,11 @@ class MujocoSimulator(Simulator):
             return self.observer
         aspect = self.presets["critic"].aspect
         return zoom_view(self.robot, bodies, list(poses), aspect, self.observer)
+
+    @property
+    def pool(self) -> RenderPool:
+        """The render workers (shared with the visual dictionary)."""
+        return self._pool
 
     def close(self) -> None:
         pool = getattr(self, "_pool", None)

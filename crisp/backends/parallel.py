@@ -91,10 +91,7 @@ class RenderPool:
                 if progress:
                     progress(i + 1, total)
             return out
-        if self._pool is None:
-            ctx = mp.get_context("spawn")
-            self._pool = ctx.Pool(self.workers, initializer=_init,
-                                  initargs=(_robot_recipe(self.robot), self.settings))
+        self.start()
         chunks = [(settings, list(jobs[i:i + self.chunk])) for i in range(0, total, self.chunk)]
         results: list[np.ndarray] = []
         for images in self._pool.imap(_render_chunk, chunks):
@@ -102,6 +99,14 @@ class RenderPool:
             if progress:
                 progress(len(results), total)
         return results
+
+    def start(self) -> None:
+        """Start the worker processes now (they load the robot while the caller works on);
+        ``render`` starts them otherwise. Does nothing with one worker."""
+        if self._pool is None and self.workers > 1:
+            ctx = mp.get_context("spawn")
+            self._pool = ctx.Pool(self.workers, initializer=_init,
+                                  initargs=(_robot_recipe(self.robot), self.settings))
 
     def close(self) -> None:
         pool, self._pool = getattr(self, "_pool", None), None
