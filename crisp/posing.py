@@ -81,11 +81,19 @@ def robot_points(model: mujoco.MjModel, data: mujoco.MjData, root_body: str) -> 
 
 
 def floor_height(model: mujoco.MjModel) -> float | None:
-    """Height of the highest upward-facing plane on the world body, or None."""
+    """Height of the highest upward-facing plane fixed to the world, or None.
+
+    The plane may sit on the world body or on a static child body (the duck's scene puts
+    its floor in ``<body name="floor">``), so its world pose is read after kinematics.
+    """
+    data = mujoco.MjData(model)
+    mujoco.mj_kinematics(model, data)
     heights = []
     for g in range(model.ngeom):
-        if int(model.geom_type[g]) == int(mujoco.mjtGeom.mjGEOM_PLANE) and model.geom_bodyid[g] == 0:
-            heights.append(float(model.geom_pos[g, 2]))
+        if (int(model.geom_type[g]) == int(mujoco.mjtGeom.mjGEOM_PLANE)
+                and model.body_weldid[model.geom_bodyid[g]] == 0
+                and data.geom_xmat[g, 8] > 0.99):  # plane normal (local z) points up
+            heights.append(float(data.geom_xpos[g, 2]))
     return max(heights) if heights else None
 
 
