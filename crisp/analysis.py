@@ -75,8 +75,10 @@ def _couplings(model: mujoco.MjModel) -> dict[int, tuple[int, float, float]]:
         if j2 < 0:
             continue  # joint locked to a constant: reported as uncommandable below
         c0, c1 = float(model.eq_data[e, 0]), float(model.eq_data[e, 1])
-        # MuJoCo's polycoef is about reference positions; the models we know use qpos0 = 0.
-        pairs[j1] = (j2, c1 if c1 != 0.0 else 1.0, c0)
+        # MuJoCo's polycoef is about reference positions: q1 - ref1 = c0 + c1 (q2 - ref2)
+        ref1 = float(model.qpos0[model.jnt_qposadr[j1]])
+        ref2 = float(model.qpos0[model.jnt_qposadr[j2]])
+        pairs[j1] = (j2, c1, c0 + ref1 - c1 * ref2)
     # resolve chains (l0 follows l1 follows l2 follows l3) to the ultimate leader
     resolved: dict[int, tuple[int, float, float]] = {}
     for follower in pairs:
