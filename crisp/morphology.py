@@ -122,8 +122,8 @@ def describe(profile: Any) -> str:
         phrases = _list([_joint_phrase(j) for j in joints])
         if side in ("left", "right"):
             other = ("right" if side == "left" else "left") + " " + part
-            done.add(other)
             if other in groups and len(groups[other]) == len(names):
+                done.add(other)
                 sentences.append(f"Each {part} has {len(names)}-DOF ({phrases}).")
                 continue
             sentences.append(f"The {group} has {len(names)}-DOF ({phrases}).")
