@@ -8,8 +8,11 @@ the pool's lifetime, so the start-up cost is paid once per pool.
 
 from __future__ import annotations
 
+import contextlib
 import multiprocessing as mp
 import os
+import sys
+import types
 from collections.abc import Callable, Sequence
 
 import numpy as np
@@ -27,6 +30,20 @@ def default_workers() -> int:
     """Processes to render with: the usable cores, at most 4."""
     cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
     return max(1, min(4, cores or 1))
+
+
+@contextlib.contextmanager
+def _main_module_hidden():
+    """Spawned children normally re-run the parent's ``__main__`` script; a flat notebook-
+    style script without an ``if __name__ == "__main__"`` guard would then spawn workers
+    recursively. The workers need nothing from ``__main__``, so it is hidden while they start."""
+    real = sys.modules.get("__main__")
+    sys.modules["__main__"] = types.ModuleType("__main__")
+    try:
+        yield
+    finally:
+        if real is not None:
+            sys.modules["__main__"] = real
 
 
 def _robot_recipe(robot) -> tuple:
@@ -105,8 +122,10 @@ class RenderPool:
         ``render`` starts them otherwise. Does nothing with one worker."""
         if self._pool is None and self.workers > 1:
             ctx = mp.get_context("spawn")
-            self._pool = ctx.Pool(self.workers, initializer=_init,
-                                  initargs=(_robot_recipe(self.robot), self.settings))
+            recipe = _robot_recipe(self.robot)
+            with _main_module_hidden():
+                self._pool = ctx.Pool(self.workers, initializer=_init,
+                                      initargs=(recipe, self.settings))
 
     def close(self) -> None:
         pool, self._pool = getattr(self, "_pool", None), None
