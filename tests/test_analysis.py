@@ -258,18 +258,35 @@ def _floor_contact_distances(model: mujoco.MjModel, qpos: np.ndarray) -> list[fl
     return [float(c.dist) for c in data.contact[:data.ncon] if c.geom1 in floor or c.geom2 in floor]
 
 
+def lowest_point(model: mujoco.MjModel, qpos: np.ndarray, root_body: str) -> float:
+    """Lowest world z of the robot's geoms: mesh vertices, else the geom's local bounding box."""
+    data = mujoco.MjData(model)
+    data.qpos[:] = qpos
+    mujoco.mj_kinematics(model, data)
+    root = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, root_body)
+    corners = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], float)
+    low = math.inf
+    for g in range(model.ngeom):
+        if model.body_rootid[model.geom_bodyid[g]] != root:
+            continue
+        if model.geom_type[g] == mujoco.mjtGeom.mjGEOM_MESH:
+            m = model.geom_dataid[g]
+            local = model.mesh_vert[model.mesh_vertadr[m]:model.mesh_vertadr[m] + model.mesh_vertnum[m]]
+        else:
+            local = model.geom_aabb[g, :3] + corners * model.geom_aabb[g, 3:]
+        world = data.geom_xpos[g] + local @ data.geom_xmat[g].reshape(3, 3).T
+        low = min(low, float(world[:, 2].min()))
+    return low
+
+
 @pytest.mark.menagerie
 def test_tiago_rests_on_its_floor_although_qpos0_hovers(robots):
-    from crisp.posing import robot_points
-
     robot = robots("pal_tiago")
     model = robot.model
     floor_z = facts("pal_tiago")["floor_z"]
     assert floor_z == pytest.approx(-0.99)
-    data = mujoco.MjData(model)
-    data.qpos[:] = robot.qpos()
-    mujoco.mj_kinematics(model, data)
-    assert robot_points(model, data, robot.profile.base_body)[:, 2].min() == pytest.approx(floor_z, abs=0.01)
+    assert lowest_point(model, robot.qpos(), robot.profile.base_body) == pytest.approx(floor_z, abs=0.01)
+    assert lowest_point(model, model.qpos0, robot.profile.base_body) > floor_z + 0.5
     dists = _floor_contact_distances(model, robot.qpos())
     assert dists and min(dists) == pytest.approx(0.0, abs=0.01)
     assert _floor_contact_distances(model, model.qpos0) == []  # at qpos0 it floats ~1 m up
