@@ -43,25 +43,28 @@ SCRIPTS: dict[str, dict[str, Any]] = {
     "unitree_g1": {
         "translation": {
             "human_response": "Smile warmly and wave back to acknowledge their greeting.",
-            "robot_action": "Rotate the waist slightly toward the person, raise the right arm"
-                            " with the forearm up, and wave it side to side, then lower it.",
+            "robot_action": "Rotate the waist slightly toward the person, raise the right hand"
+                            " beside the head with the forearm pointing up, and wave it side"
+                            " to side, then lower it.",
         },
         "steps": [
             ("Rotate the waist slightly to the left to create a welcoming posture", 0.0, 1.0,
              ["waist_yaw_joint", "waist_roll_joint"], {"waist_yaw_joint": 0.2}, []),
-            ("Raise the right arm to the side with the forearm pointing up", 1.0, 2.2,
+            ("Raise the right upper arm out to the side with the forearm pointing up,"
+             " palm forward", 1.0, 2.2,
              ["right_shoulder_roll_joint", "right_shoulder_pitch_joint", "right_elbow_joint",
               "right_shoulder_yaw_joint"],
-             {"right_shoulder_roll_joint": -1.3, "right_shoulder_pitch_joint": -0.3,
-              "right_elbow_joint": -0.4}, []),
-            ("Wave the hand side to side three times", 2.2, 4.2,
+             {"right_shoulder_pitch_joint": -0.2, "right_shoulder_roll_joint": -1.4,
+              "right_shoulder_yaw_joint": -1.4, "right_elbow_joint": -0.15}, []),
+            ("Wave the raised forearm side to side three times from the elbow", 2.2, 4.2,
              ["right_elbow_joint", "right_wrist_roll_joint", "right_wrist_yaw_joint"], {},
              [{"joint": "right_elbow_joint", "amplitude": 0.35, "cycles": 3}]),
-            ("Lower the arm and return to a neutral stance", 4.2, 5.0,
+            ("Lower the arm to the side and turn the waist back to a neutral stance", 4.2, 5.0,
              ["right_shoulder_roll_joint", "right_shoulder_pitch_joint", "right_elbow_joint",
-              "waist_yaw_joint"],
-             {"right_shoulder_roll_joint": -0.2, "right_shoulder_pitch_joint": 0.0,
-              "right_elbow_joint": 1.28, "waist_yaw_joint": 0.0}, []),
+              "right_shoulder_yaw_joint", "waist_yaw_joint"],
+             {"right_shoulder_pitch_joint": 0.2, "right_shoulder_roll_joint": -0.2,
+              "right_shoulder_yaw_joint": 0.0, "right_elbow_joint": 1.28,
+              "waist_yaw_joint": 0.0}, []),
         ],
     },
 }

@@ -96,12 +96,13 @@ def turning_samples(x: np.ndarray, first: int, last: int, tol: float = VELOCITY_
 
 
 def _spread(items: list[int], n: int) -> list[int]:
+    """``n`` consecutive turning points from the middle of the step: consecutive ones
+    alternate between the gesture's two extremes, which is what a critic needs to see
+    (evenly spaced picks of 6 alternating points give +, +, -, -)."""
     if len(items) <= n:
         return items
-    if n == 1:
-        return [items[(len(items) - 1) // 2]]
-    picks = np.round(np.linspace(0, len(items) - 1, n)).astype(int)
-    return [items[p] for p in picks]
+    start = (len(items) - n) // 2
+    return items[start:start + n]
 
 
 def select_keyframes(

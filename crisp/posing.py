@@ -60,23 +60,27 @@ def _robot_geoms(model: mujoco.MjModel, root_body: str) -> list[int]:
     ]
 
 
-def geom_points(model: mujoco.MjModel, data: mujoco.MjData, g: int) -> np.ndarray:
-    """World points bounding geom ``g``: mesh vertices, else the corners of its local box."""
+_CORNERS = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], float)
+
+
+def geom_points(model: mujoco.MjModel, data: mujoco.MjData, g: int, exact: bool = False) -> np.ndarray:
+    """World points bounding geom ``g``: the 8 corners of its local bounding box, or with
+    ``exact`` a mesh's own vertices (G1 has 390k faces: corners are what camera fitting needs)."""
     xmat = data.geom_xmat[g].reshape(3, 3)
-    if int(model.geom_type[g]) == int(mujoco.mjtGeom.mjGEOM_MESH):
+    if exact and int(model.geom_type[g]) == int(mujoco.mjtGeom.mjGEOM_MESH):
         m = int(model.geom_dataid[g])
         start, count = model.mesh_vertadr[m], model.mesh_vertnum[m]
         local = model.mesh_vert[start:start + count]
     else:
         center, half = model.geom_aabb[g, :3], model.geom_aabb[g, 3:]
-        signs = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)])
-        local = center + signs * half
+        local = center + _CORNERS * half
     return data.geom_xpos[g] + local @ xmat.T
 
 
-def robot_points(model: mujoco.MjModel, data: mujoco.MjData, root_body: str) -> np.ndarray:
-    """Bounding points of all the robot's geoms, after mj_forward."""
-    pts = [geom_points(model, data, g) for g in _robot_geoms(model, root_body)]
+def robot_points(model: mujoco.MjModel, data: mujoco.MjData, root_body: str,
+                 exact: bool = False) -> np.ndarray:
+    """Bounding points of all the robot's geoms, after mj_kinematics (see geom_points)."""
+    pts = [geom_points(model, data, g, exact) for g in _robot_geoms(model, root_body)]
     return np.concatenate(pts) if pts else np.zeros((0, 3))
 
 
@@ -108,7 +112,7 @@ def settle_on_floor(model: mujoco.MjModel, profile: RobotProfile) -> RobotProfil
     data = mujoco.MjData(model)
     data.qpos[:] = posed_qpos(model, profile, {})
     mujoco.mj_kinematics(model, data)
-    pts = robot_points(model, data, profile.base_body)
+    pts = robot_points(model, data, profile.base_body, exact=True)
     if len(pts) == 0:
         return profile
     gap = float(pts[:, 2].min()) - floor

@@ -81,7 +81,8 @@ def run(args: argparse.Namespace) -> int:
                             size=args.size, gif=args.gif,
                             progress=lambda label: Progress(f"rendering {label}"))
     log, safety = result.visual_log, result.safety
-    print(f"{robot.name}: {len(program.steps)} steps, {result.trajectory.duration:.2f} s,"
+    print(f"{robot.name}: {len(program.steps)} steps, {program.duration:.2f} s"
+          f" (+{result.trajectory.duration - program.duration:.1f} s hold),"
           f" {len(log.keyframes)} keyframes " + str(dict(sorted(log.per_step().items()))))
     for c in program.clipped:
         print(f"clipped: {c.describe()}")

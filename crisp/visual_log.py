@@ -161,5 +161,9 @@ def keyframe_strip(program, keyframes: list[Keyframe], images: list[np.ndarray],
         if not cells:
             continue
         title = f"Step {step.step} ({step.start:g}-{step.end:g} s): {step.description or ''}"
-        rows.append([label(grid([cells]), title[:120], dark=False)])
+        row = grid([cells])
+        if row.shape[1] < 4 * width:  # room for a readable title over a short row
+            pad = np.full((row.shape[0], 4 * width - row.shape[1], 3), 255, np.uint8)
+            row = np.concatenate([row, pad], axis=1)
+        rows.append([label(row, title[:120], dark=False)])
     return grid(rows) if rows else np.full((32, 32, 3), 255, np.uint8)

@@ -60,7 +60,9 @@ def test_wave_keyframes_at_the_peaks():
     assert [k.values["left_wrist"] for k in wave] == pytest.approx([0.5, -0.5, 0.5, -0.5],
                                                                     abs=1e-3)
     two = [k for k in select_keyframes(traj, program, max_per_step=2) if k.step == 2]
-    assert [k.time for k in two] == [wave[0].time, wave[-1].time]
+    # a capped step keeps consecutive turning points (both extremes of the gesture)
+    assert [k.time for k in two] == [wave[1].time, wave[2].time]
+    assert two[0].values["left_wrist"] * two[1].values["left_wrist"] < 0
     one = [k for k in select_keyframes(traj, program, max_per_step=1) if k.step == 2]
     assert len(one) == 1 and one[0].time in [k.time for k in wave]
 

@@ -64,9 +64,14 @@ class RenderSettings:
 
 
 def observer_view(robot, aspect: float) -> CameraView:
-    """The person's view: facing the robot's front, fitted to the robot and its reach."""
+    """The person's view: facing the robot's front, fitted to the robot and its reach.
+
+    Besides the default pose and each upper-body joint alone at ±50 %, the frame holds a
+    sphere of each arm's (and the head's) length around its first joint, so a raised,
+    bent arm waving above the head stays in view.
+    """
     model, profile = robot.model, robot.profile
-    from crisp.posing import robot_points
+    from crisp.posing import geom_points, robot_points
 
     data = mujoco.MjData(model)
     poses = [{}]
@@ -81,9 +86,19 @@ def observer_view(robot, aspect: float) -> CameraView:
         points.append(robot_points(model, data, profile.base_body))
     data.qpos[:] = robot.qpos()
     mujoco.mj_kinematics(model, data)
+    directions = np.array([[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1]], float)
+    for group, names in profile.groups.items():
+        if "arm" not in group and "head" not in group:
+            continue
+        body = profile.joint(names[0]).body
+        origin = data.xpos[model.body(body).id].copy()
+        reach = np.concatenate([geom_points(model, data, g) for g in subtree_geoms(model, [body])]
+                               or [origin[None]])
+        radius = float(np.linalg.norm(reach - origin, axis=1).max())
+        points.append(origin + radius * directions)
     azimuth = front_azimuth(model, data, profile.base_body)
     return fit_view(np.concatenate(points), azimuth=azimuth, elevation=OBSERVER_ELEVATION,
-                    fovy_deg=float(model.vis.global_.fovy), aspect=aspect, margin=1.08)
+                    fovy_deg=float(model.vis.global_.fovy), aspect=aspect, margin=1.05)
 
 
 def subtree_geoms(model: mujoco.MjModel, body_names: list[str]) -> list[int]:
@@ -148,7 +163,14 @@ class Renderer:
             ) from None
         self._camera = mujoco.MjvCamera()
         self._option = mujoco.MjvOption()
-        self.observer = observer_view(robot, s.aspect)
+        self._observer: CameraView | None = None
+
+    @property
+    def observer(self) -> CameraView:
+        """The robot's observer view for this image size (fitted on first use)."""
+        if self._observer is None:
+            self._observer = observer_view(self.robot, self.settings.aspect)
+        return self._observer
 
     def render(self, qpos: np.ndarray, view: CameraView) -> np.ndarray:
         """An RGB image (H, W, 3, uint8) of the robot at ``qpos`` seen from ``view``."""
