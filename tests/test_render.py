@@ -101,9 +101,6 @@ def test_project_agrees_with_mujocos_camera(robots):
                 assert ours == pytest.approx(_mujoco_pixel(r, point), abs=1e-3)
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "camera.fit_view adds a point's depth instead of subtracting it (a point nearer the camera"
-    " than lookat needs distance >= |y| margin / tan - depth), so near points can leave the frame"))
 @example(points=[(0.0, 0.0, 0.0), (0.0, 1.0, 0.0), (-1.5, 0.0, 1.5)], azimuth=99.0, elevation=0.0,
          aspect=4 / 3)
 @settings(max_examples=60, deadline=None)

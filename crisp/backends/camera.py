@@ -93,9 +93,10 @@ def fit_view(
     x, y, depth = rel @ right, rel @ up, rel @ fwd
     tan_v = math.tan(math.radians(fovy_deg) / 2)
     tan_h = tan_v * aspect
-    # a point at depth z relative to lookat is at (distance + z) from the camera
-    need_v = depth + np.abs(y) * margin / tan_v
-    need_h = depth + np.abs(x) * margin / tan_h
+    # a point at depth z beyond lookat is (distance + z) from the camera along its axis;
+    # it is in frame when |y| * margin <= (distance + z) * tan
+    need_v = np.abs(y) * margin / tan_v - depth
+    need_h = np.abs(x) * margin / tan_h - depth
     distance = float(max(need_v.max(), need_h.max(), min_extent * margin / tan_v, 0.05))
     return CameraView(lookat=center, distance=distance, azimuth=azimuth, elevation=elevation)
 
