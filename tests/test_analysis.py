@@ -172,7 +172,7 @@ def test_stretch_followers_and_uncommandable_joints(robots):
     assert set(reasons) == {"joint_left_wheel", "joint_right_wheel", "rubber_left_x", "rubber_left_y",
                             "rubber_right_x", "rubber_right_y", "joint_head_nav_cam"}
     assert not J & set(reasons)
-    assert reasons["joint_left_wheel"].startswith("wheel") and reasons["joint_right_wheel"].startswith("wheel")
+    assert all(reasons[n].startswith("wheel") for n in ("joint_left_wheel", "joint_right_wheel"))
     assert all("passive" in reasons[n] for n in reasons if "wheel" not in n)
     assert profile.floating_base and profile.base_body == "base_link"
 
@@ -304,7 +304,8 @@ def test_floating_robots_stand_on_the_floor(robots, source):
 def test_google_robot_fingers_are_clipped_into_their_range_with_a_warning(robots):
     robot = robots("google_robot")
     profile = robot.profile
-    assert set(facts("google_robot")["joints_qpos0_outside_range"]) == {"joint_finger_right", "joint_finger_left"}
+    outside = set(facts("google_robot")["joints_qpos0_outside_range"])
+    assert outside == {"joint_finger_right", "joint_finger_left"}
     for name in ("joint_finger_right", "joint_finger_left"):
         j = profile.joint(name)
         assert (j.lower, j.upper) == (pytest.approx(0.01), pytest.approx(1.3))
