@@ -58,11 +58,33 @@ def _config(args: argparse.Namespace):
                           physics=getattr(args, "physics", False))
 
 
+def _recorded_models(args: argparse.Namespace) -> dict:
+    if not args.resume:
+        return {}
+    try:
+        return json.loads((Path(args.resume) / "run.json").read_text())["models"]
+    except (OSError, ValueError, KeyError):
+        return {}
+
+
+def _model_for(args: argparse.Namespace) -> str:
+    """--model, else on --resume the model the run was started with, else gpt-4o."""
+    return args.model or _recorded_models(args).get("planner") or "gpt-4o"
+
+
+def _codegen_model_for(args: argparse.Namespace, planner: str) -> str | None:
+    if args.codegen_model:
+        return args.codegen_model
+    recorded = _recorded_models(args).get("codegen")
+    return recorded if recorded and recorded != planner else None
+
+
 def run_generate(args: argparse.Namespace) -> int:
     from crisp.pipeline import Pipeline
 
-    pipeline = Pipeline.from_model(args.model, api_base=args.api_base,
-                                   codegen_model=args.codegen_model, config=_config(args),
+    model = _model_for(args)
+    pipeline = Pipeline.from_model(model, api_base=args.api_base,
+                                   codegen_model=_codegen_model_for(args, model), config=_config(args),
                                    reply_cache=not args.no_cache, refresh=args.refresh)
     progress = StageProgress()
     if args.resume:
@@ -110,7 +132,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("generate", help="generate a behaviour with a real model (LiteLLM)")
     p.add_argument("robot", nargs="?", help="menagerie name, built-in name, MJCF/URDF file")
     p.add_argument("scenario", nargs="?", help='the situation, e.g. "A person waves to greet you"')
-    p.add_argument("--model", default="gpt-4o", help="LiteLLM model name (default gpt-4o)")
+    p.add_argument("--model", help="LiteLLM model name (default gpt-4o; on --resume, the run's own)")
     p.add_argument("--codegen-model", help="a different vision model for the joint code generator")
     p.add_argument("--api-base",
                    help="URL of an OpenAI-compatible server (vLLM, llama.cpp, Ollama)")

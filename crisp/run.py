@@ -17,6 +17,7 @@ from typing import Any
 import attrs
 
 from crisp.backends.recording import RecordingClient
+from crisp.backends.render import RenderSettings
 from crisp.behavior import Behavior
 from crisp.errors import ArtifactError, CrispError
 from crisp.fileio import ensure_writable_dir, write_json_atomic
@@ -138,11 +139,12 @@ class Run:
     def execute(self) -> Behavior:
         try:
             behavior = self._execute()
-        except (CrispError, KeyboardInterrupt) as err:
+        except (Exception, KeyboardInterrupt) as err:  # record where any failure stopped it
             interrupted = isinstance(err, KeyboardInterrupt)
             self.record["status"] = "interrupted" if interrupted else "failed"
             self.record["stopped_at"] = self.record.get("stage")
-            self.record["error"] = str(err) or type(err).__name__
+            message = str(err) if isinstance(err, CrispError) else f"{type(err).__name__}: {err}"
+            self.record["error"] = message or type(err).__name__
             self.save()
             raise
         self.record["status"] = "complete"
@@ -163,7 +165,8 @@ class Run:
     def _stages(self, robot, sim) -> Behavior:
         p, d = self.pipeline, self.dir
         analyzer = self._client_wrapped(p.analyzer)
-        settings = sim.presets["critic"] if hasattr(sim, "presets") else None
+        presets = getattr(sim, "presets", {})
+        settings = presets.get("critic") or RenderSettings.preset("critic", *p.config.size)
         profile, dictionary = self._timed(
             "analyzer", analyzer, robot, d / "visual_dictionary", settings,
             getattr(sim, "pool", None), self._tick("visual dictionary"))

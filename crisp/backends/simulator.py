@@ -73,6 +73,16 @@ class Simulator(abc.ABC):
                progress: Callable[[int, int], None] | None = None) -> list[np.ndarray]:
         """RGB images of each state from ``view``; ``quality`` is a render preset name."""
 
+    def render_jobs(self, jobs: Sequence[tuple[np.ndarray, CameraView]], *, quality: str = "critic",
+                    progress: Callable[[int, int], None] | None = None) -> list[np.ndarray]:
+        """Images for (state, view) pairs, in order; by default one :meth:`render` per pair."""
+        out = []
+        for i, (qpos, view) in enumerate(jobs):
+            out.extend(self.render([qpos], view, quality=quality))
+            if progress:
+                progress(i + 1, len(jobs))
+        return out
+
     def zoom_view(self, joints: Sequence[str], poses: Sequence[dict[str, float]]) -> CameraView:
         """A close view of the parts ``joints`` move, fitted over ``poses``."""
         return self.observer
