@@ -156,6 +156,8 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--frames", type=int, default=20, help="frames per preset for per-frame ms")
     parser.add_argument("--workers", type=int, default=None, help="render workers (default: crisp's)")
+    parser.add_argument("--repeat", type=int, default=3,
+                        help="end-to-end dictionary runs (the first is the headline; the machine is shared)")
     parser.add_argument("--out", default=str(ROOT / "benchmarks" / "results" / "visual_dictionary.json"))
     args = parser.parse_args()
     workers = args.workers or default_workers()
@@ -164,12 +166,17 @@ def main() -> int:
 
     robot, t_load = timed(Robot.load, ROBOT)
     with tempfile.TemporaryDirectory() as tmp:
-        calls: list[float] = []
-        t0 = time.perf_counter()
-        dictionary = build_visual_dictionary(
-            robot, tmp, settings=settings, workers=workers,
-            progress=lambda done, total: calls.append(time.perf_counter() - t0))
-        t_dict = time.perf_counter() - t0
+        runs: list[float] = []
+        for i in range(max(1, args.repeat)):
+            calls: list[float] = []
+            t0 = time.perf_counter()
+            dictionary = build_visual_dictionary(
+                robot, Path(tmp) / f"run{i}", settings=settings, workers=workers,
+                progress=lambda done, total, c=calls, t=t0: c.append(time.perf_counter() - t))
+            runs.append(time.perf_counter() - t0)
+            if i == 0:
+                first_progress = calls[0] if calls else None
+        t_dict = runs[0]
         n_joints = len(dictionary.entries)
         renders = 1 + 5 * n_joints
         print(f"load {t_load:.2f} s, dictionary {t_dict:.2f} s ({renders} renders, {workers} workers)",
@@ -185,12 +192,14 @@ def main() -> int:
                  "over_by_s": max(0.0, total - GOAL_S)},
         "load_s": t_load,
         "dictionary_s": t_dict,
+        "dictionary_runs_s": runs,
+        "best_load_plus_dictionary_s": t_load + min(runs),
         "load_plus_dictionary_s": total,
         "joints": n_joints,
         "images_rendered": renders,
         "panels": 6 * n_joints,
         "images_per_s": renders / t_dict,
-        "first_progress_s": calls[0] if calls else None,
+        "first_progress_s": first_progress,
         "cores": cores(),
         "workers": workers,
         "render_settings": attrs.asdict(settings),
@@ -208,8 +217,9 @@ def main() -> int:
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(result, indent=2) + "\n")
-    print(json.dumps({k: result[k] for k in ("load_s", "dictionary_s", "load_plus_dictionary_s",
-                                            "images_per_s", "goal")}, indent=2))
+    print(json.dumps({k: result[k] for k in ("load_s", "dictionary_s", "dictionary_runs_s",
+                                            "load_plus_dictionary_s", "images_per_s", "goal")},
+                     indent=2))
     print("breakdown", json.dumps(split, indent=2))
     print("renderer_init", json.dumps(init))
     for p, f in frames.items():
