@@ -324,3 +324,99 @@ def test_a_planner_subclass_replaces_one_step_of_it(tmp_path):
     assert "ends by 8 s" in first_text(next(r for r in client.history if r.stage == "plan.steps"))
     # the subclass was given the ledger's client like the default planner
     assert any(line["stage"] == "plan.steps" for line in ledger_lines(tmp_path / "run"))
+
+
+# -- how a run ends, whatever stops it ------------------------------------------------------
+
+def test_interrupt_is_recorded_and_the_run_resumes(tmp_path):
+    # Ctrl-C during step 3's motion call
+    client = scripted({"codegen.motion": {3: KeyboardInterruptReply()}})
+    run_dir = tmp_path / "run"
+    with pytest.raises(KeyboardInterrupt):
+        pipeline(client).run("tabletop", SCENARIO, run_dir)
+    record = run_json(run_dir)
+    assert record["status"] == "interrupted" and record["stopped_at"] == "codegen"
+    assert len(list((run_dir / "program_steps").glob("step_*.json"))) == 2
+    good = ScriptedVLM(demo_reply, model=client.model)
+    pipeline(good).resume(run_dir)
+    assert [r.stage for r in good.history] == ["codegen.candidates", "codegen.motion"] * 2
+    assert run_json(run_dir)["status"] == "complete"
+
+
+class KeyboardInterruptReply:
+    """A scripted 'reply' that raises KeyboardInterrupt when the request arrives."""
+
+    def __call__(self, request):
+        raise KeyboardInterrupt
+
+
+def test_a_custom_stage_raising_any_error_marks_the_run_failed(tmp_path):
+    def broken_planner(scenario, profile):
+        raise ZeroDivisionError("my planner divided by zero")
+
+    run_dir = tmp_path / "run"
+    with pytest.raises(ZeroDivisionError):
+        attrs.evolve(pipeline(scripted()), planner=broken_planner).run(
+            "tabletop", SCENARIO, run_dir)
+    record = run_json(run_dir)
+    assert record["status"] == "failed" and record["stopped_at"] == "planner"
+    assert "ZeroDivisionError" in record["error"] and "divided by zero" in record["error"]
+
+
+def test_an_unknown_robot_fails_at_load(tmp_path):
+    from crisp.errors import CrispError
+
+    run_dir = tmp_path / "run"
+    with pytest.raises(CrispError, match="no_such_robot_xyz"):
+        pipeline(scripted()).run("no_such_robot_xyz", SCENARIO, run_dir)
+    record = run_json(run_dir)
+    assert record["status"] == "failed" and record["stopped_at"] == "load"
+    assert not (run_dir / "profile.json").exists()
+
+
+def test_run_refuses_an_existing_run_and_an_empty_scenario(tabletop, tmp_path):
+    from crisp.errors import ArtifactError, CrispError
+
+    _, run_dir, _ = tabletop
+    with pytest.raises(ArtifactError, match="already holds a run"):
+        pipeline(scripted()).run("tabletop", SCENARIO, run_dir)
+    with pytest.raises(CrispError, match="scenario is empty"):
+        pipeline(scripted()).run("tabletop", "  ", tmp_path / "empty")
+    assert not (tmp_path / "empty" / "run.json").exists()
+
+
+def test_resuming_a_finished_run_asks_no_model(tabletop, tmp_path):
+    import shutil
+
+    _, run_dir, behavior = tabletop
+    copy = tmp_path / "copy"
+    shutil.copytree(run_dir, copy)
+    client = scripted()
+    again = pipeline(client).resume(copy)
+    assert client.history == [] or [r.stage for r in client.history] == ["analyzer.morphology"]
+    assert again.program == behavior.program
+    assert run_json(copy)["status"] == "complete"
+    assert run_json(copy)["totals"]["run"]["calls"] == (
+        run_json(run_dir)["totals"]["run"]["calls"] + len(client.history))
+
+
+def test_a_moved_run_directory_still_resumes_and_replays(tmp_path):
+    import shutil
+
+    client = scripted({"codegen.candidates": {"always": {"candidates": ["tail"]}}})
+    first = tmp_path / "first"
+    with pytest.raises(ModelOutputError):
+        pipeline(client).run("tabletop", SCENARIO, first)
+    moved = tmp_path / "moved"
+    shutil.move(first, moved)
+    good = ScriptedVLM(demo_reply, model=client.model)
+    pipeline(good).resume(moved)
+    motion = next(r for r in good.history if r.stage == "codegen.motion")
+    joints = moved / "visual_dictionary" / "joints"
+    assert motion.image_hashes == [sha256_file(joints / f"{n}.png")
+                                   for n in SCRIPTS["tabletop"]["steps"][0][3]]
+    assert run_json(moved)["status"] == "complete"
+    shutil.move(moved, tmp_path / "again")
+    replay = Behavior.load(tmp_path / "again")
+    assert replay.status == "complete" and Path(replay.visual_log.strip).exists()
+    assert all(Path(p).is_file() and "again" in p for p in replay.visual_log.image_paths)
