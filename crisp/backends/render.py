@@ -177,7 +177,8 @@ class Renderer:
         if self._renderer is None:
             raise RenderError("renderer is closed; create a new Renderer")
         self.data.qpos[:] = qpos
-        mujoco.mj_forward(self.model, self.data)
+        mujoco.mj_kinematics(self.model, self.data)  # poses only: no collision or dynamics
+        mujoco.mj_camlight(self.model, self.data)
         view.apply(self._camera)
         self._renderer.update_scene(self.data, camera=self._camera, scene_option=self._option)
         scene = self._renderer.scene
