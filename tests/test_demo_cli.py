@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import json
 
-import pytest
 from fake_openai import fake_server_fixture  # noqa: F401 (the fake_server fixture)
 from pipeline_scripts import SCENARIO, serve_demo, wire_stage
 
@@ -115,8 +114,6 @@ def test_generate_resume_after_a_failed_run(fake_server, tmp_path, monkeypatch, 
     assert stages == ["codegen.candidates", "codegen.motion"] * 4  # no analyzer, no planner
 
 
-@pytest.mark.xfail(strict=True, reason="open: the reply cache keeps replies the stage rejected,"
-                   " so a plain resume replays them and fails the same way")
 def test_generate_resume_after_bad_replies_asks_the_model_again(fake_server, tmp_path,
                                                                  monkeypatch, capsys):
     monkeypatch.delenv("OPENAI_API_KEY", raising=False)

@@ -224,13 +224,12 @@ class LiteLLMClient(VLMClient):
                 f"'{self._model}' does not accept images according to LiteLLM's tables; "
                 "use a vision model, or pass supports_images=True if the table is wrong"
             )
-        temperature = self.temperature if request.temperature is None else request.temperature
         native = request.schema is not None and self.supports_schema
         mode = "native" if native else "prompt" if request.schema is not None else "text"
+        temperature = self.temperature if request.temperature is None else request.temperature
         key = None
         if self.cache is not None:
-            key = cache_key(self._model, request, temperature, api_base=self.api_base,
-                            detail=self.image_detail, schema_mode=mode, params=self.params)
+            key = self._cache_key(request)
             hit = self.cache.get(key)
             if hit is not None:
                 return {}, key, hit
@@ -255,6 +254,18 @@ class LiteLLMClient(VLMClient):
                 "json_schema": {"name": f"{request.stage}_reply"[:64], "schema": request.schema},
             }
         return kwargs, key, None
+
+    def _cache_key(self, request: Request) -> str:
+        temperature = self.temperature if request.temperature is None else request.temperature
+        native = request.schema is not None and self.supports_schema
+        mode = "native" if native else "prompt" if request.schema is not None else "text"
+        return cache_key(self._model, request, temperature, api_base=self.api_base,
+                         detail=self.image_detail, schema_mode=mode, params=self.params)
+
+    def forget(self, request: Request) -> None:
+        """Drop the cached reply to ``request`` (it was rejected: a re-run must ask again)."""
+        if self.cache is not None:
+            self.cache.path(self._cache_key(request)).unlink(missing_ok=True)
 
     def _missing_keys(self) -> list[str]:
         try:

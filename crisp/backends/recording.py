@@ -40,6 +40,9 @@ class RecordingClient(VLMClient):
     def model(self) -> str:
         return self.inner.model
 
+    def forget(self, request: Request) -> None:
+        self.inner.forget(request)
+
     @property
     def supports_images(self) -> bool:
         return self.inner.supports_images

@@ -238,6 +238,7 @@ def ask_json(client: VLMClient, request: Request, *, max_reasks: int = 2) -> Rep
         value, problem = check_reply(reply, request.schema, request.stage)
         if not problem:
             return attrs.evolve(reply, parsed=value)
+        client.forget(req)
         if i < max_reasks:
             req = _next_request(req, reply, problem)
     _give_up(client, request, reply, problem, max_reasks + 1)
@@ -254,6 +255,7 @@ async def aask_json(client: VLMClient, request: Request, *, max_reasks: int = 2)
         value, problem = check_reply(reply, request.schema, request.stage)
         if not problem:
             return attrs.evolve(reply, parsed=value)
+        client.forget(req)
         if i < max_reasks:
             req = _next_request(req, reply, problem)
     _give_up(client, request, reply, problem, max_reasks + 1)

@@ -264,6 +264,9 @@ class VLMClient(abc.ABC):
         """The model's name as recorded in the ledger."""
         return type(self).__name__
 
+    def forget(self, request: Request) -> None:  # noqa: B027 - optional hook
+        """Called when the reply to ``request`` was rejected; a caching client drops it."""
+
     @property
     def supports_images(self) -> bool:
         """Whether the model accepts image parts."""

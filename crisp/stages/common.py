@@ -52,6 +52,7 @@ def ask_record(
         try:
             return build(reply.parsed), reply
         except (CrispError, ValueError, TypeError) as err:
+            client.forget(req)  # a cached copy of this rejected reply must not come back
             problem = " ".join(str(err).split())
             if attempt == max_reasks:
                 raise ModelOutputError(
