@@ -50,6 +50,17 @@ def _model_of(stage: Any) -> str:
     return getattr(client, "model", "") if client is not None else ""
 
 
+def _recorded_config(record: dict[str, Any], current):
+    """The run's own settings (size, rates, seed...) with the caller's budget: a resumed run
+    renders like its first part, and a raised budget lets it continue."""
+    fields = dict(record.get("config") or {})
+    fields.pop("budget", None)
+    if "size" in fields:
+        fields["size"] = tuple(fields["size"])
+    names = {f.name for f in attrs.fields(type(current))}
+    return attrs.evolve(current, **{k: v for k, v in fields.items() if k in names})
+
+
 class Run:
     """Executes a pipeline into a run directory. Use :meth:`start` or :meth:`reopen`."""
 
@@ -105,6 +116,7 @@ class Run:
                 f"{str(run_dir)!r} is not a run directory (run.json: {err})") from None
         record["status"] = "running"
         record["stopped_at"] = None
+        pipeline = attrs.evolve(pipeline, config=_recorded_config(record, pipeline.config))
         run = cls(pipeline, record["inputs"]["robot"], record["inputs"]["scenario"], run_dir,
                   record, progress)
         run.save()

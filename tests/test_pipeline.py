@@ -420,3 +420,21 @@ def test_a_moved_run_directory_still_resumes_and_replays(tmp_path):
     replay = Behavior.load(tmp_path / "again")
     assert replay.status == "complete" and Path(replay.visual_log.strip).exists()
     assert all(Path(p).is_file() and "again" in p for p in replay.visual_log.image_paths)
+
+
+def test_resume_keeps_the_runs_own_settings_but_takes_the_new_budget(tmp_path):
+    run_dir = tmp_path / "run"
+    small = attrs.evolve(CONFIG, size=(128, 96), fps=10.0, budget=Budget(max_calls=3))
+    with pytest.raises(BudgetExceeded):
+        pipeline(scripted(), config=small).run("tabletop", SCENARIO, run_dir)
+    assert run_json(run_dir)["status"] == "failed"
+
+    # resumed by a pipeline with default size and fps and no budget
+    resumed = attrs.evolve(CONFIG, size=(320, 240), fps=30.0)
+    behavior = pipeline(ScriptedVLM(demo_reply), config=resumed).resume(run_dir)
+    from crisp.video import read_video
+
+    frames = read_video(behavior.video)
+    assert frames[0].shape[:2] == (96, 128)  # the run's own size, not the new pipeline's
+    assert len(frames) == int(behavior.trajectory.duration * 10.0 + 1e-9) + 1
+    assert run_json(run_dir)["status"] == "complete"
