@@ -13,6 +13,7 @@ from pathlib import Path
 import pytest
 
 from crisp.cli import main
+from crisp.motion import MotionProgram
 from crisp.trajectory import Trajectory
 from crisp.video import frame_times, read_video
 
@@ -52,7 +53,9 @@ def test_render_writes_everything_and_prints_a_summary(tmp_path, capsys, one_pro
     safety = json.loads((out / "safety.json").read_text())
     assert safety["collisions"] == [] and len(safety["joints"]) == len(traj.joint_names)
 
-    summary = f"tabletop: 4 steps, {traj.duration:.2f} s, 7 keyframes {{1: 1, 2: 1, 3: 4, 4: 1}}"
+    program = MotionProgram.load(WAVE)
+    summary = (f"tabletop: 4 steps, {program.duration:.2f} s (+0.5 s hold),"
+               " 7 keyframes {1: 1, 2: 1, 3: 4, 4: 1}")
     assert summary in stdout
     assert "self-collisions: none" in stdout
     assert f"wrote {out}/video.mp4" in stdout
