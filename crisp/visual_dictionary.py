@@ -116,7 +116,7 @@ def _jobs(robot, settings: RenderSettings):
         poses = [{joint.name: v} for v in values]
         zoom = zoom_view(robot, [joint.body], poses, settings.aspect, observer)
         qs = [robot.qpos(p) for p in poses]
-        plans.append((joint, values, zoom, len(jobs)))
+        plans.append((joint, values, zoom))
         jobs += [(qs[0], observer), (qs[2], observer)] + [(q, zoom) for q in qs]
     return jobs, plans, observer
 
@@ -138,21 +138,21 @@ def build_visual_dictionary(
     out = Path(out_dir)
     own_pool = pool is None
     pool = pool or RenderPool(robot, settings, workers=workers)
+    entries, composites = [], []
     try:
         pool.start()  # workers start up while the cameras are fitted
         jobs, plans, observer = _jobs(robot, settings)
-        images = pool.render(jobs, progress=progress, settings=settings)
+        images = pool.iter_render(jobs, progress=progress, settings=settings)
+        default_full = next(images)
+        for joint, values, zoom in plans:  # compose each joint as its 5 images arrive
+            minus_full, plus_full, *zooms = (next(images) for _ in range(5))
+            composite = joint_image(joint, values, [minus_full, default_full, plus_full], zooms)
+            path = write_png_atomic(out / "joints" / f"{joint.name}.png", composite)
+            composites.append(composite)
+            entries.append(VisualEntry(joint.name, values, joint.unit, str(path), zoom))
     finally:
         if own_pool:
             pool.close()
-    default_full = images[0]
-    entries, composites = [], []
-    for joint, values, zoom, first in plans:
-        minus_full, plus_full, *zooms = images[first:first + 5]
-        composite = joint_image(joint, values, [minus_full, default_full, plus_full], zooms)
-        path = write_png_atomic(out / "joints" / f"{joint.name}.png", composite)
-        composites.append(composite)
-        entries.append(VisualEntry(joint.name, values, joint.unit, str(path), zoom))
     sheet = contact_sheet(composites, [e.joint for e in entries], columns=4)
     write_png_atomic(out / "overview.png", sheet)
     dictionary = VisualDictionary(robot.name, observer, settings, entries)

@@ -1,8 +1,9 @@
 """Render many (qpos, view) jobs across cores with a pool of renderer processes.
 
 Workers are *spawned*, not forked: a process that has opened an EGL context (llvmpipe
-starts threads) deadlocks in forked children. Each worker reloads the robot from its file
-(or unpickles it when it came from an MjModel) and keeps one offscreen context open for
+starts threads) deadlocks in forked children. Each worker loads the parent's compiled model
+from an MJB file with the parent's profile (no recompiling, no re-analysis) and keeps one
+offscreen context open for
 the pool's lifetime, so the start-up cost is paid once per pool.
 """
 
@@ -12,8 +13,10 @@ import contextlib
 import multiprocessing as mp
 import os
 import sys
+import tempfile
 import types
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
+from pathlib import Path
 
 import numpy as np
 
@@ -46,21 +49,28 @@ def _main_module_hidden():
             sys.modules["__main__"] = real
 
 
-def _robot_recipe(robot) -> tuple:
-    if robot.path is not None:
-        return ("path", str(robot.path), robot.profile.keyframe or None, robot.name)
-    return ("pickle", robot)
+def _save_robot(robot, folder: str) -> tuple:
+    """What a worker needs to rebuild ``robot``: the compiled model as an MJB file (loads in
+    ~0.1 s where compiling G1's meshes from XML takes ~0.9 s) and the analyzed profile."""
+    import mujoco
+
+    mjb = os.path.join(folder, "model.mjb")
+    mujoco.mj_saveModel(robot.model, mjb, None)
+    path = str(robot.path) if robot.path is not None else None
+    return (mjb, robot.profile.to_json(), robot.name, path)
 
 
 def _init(recipe: tuple, settings: RenderSettings) -> None:
     global _worker_robot
+    import mujoco
+
+    from crisp.profile import RobotProfile
     from crisp.robot import Robot
 
-    if recipe[0] == "path":
-        _, path, keyframe, name = recipe
-        _worker_robot = Robot.load(path, keyframe=keyframe, name=name)
-    else:
-        _worker_robot = recipe[1]
+    mjb, profile_json, name, path = recipe
+    _worker_robot = Robot(name=name, model=mujoco.MjModel.from_binary_path(mjb),
+                          profile=RobotProfile.from_json(profile_json),
+                          path=Path(path) if path else None)
     _worker_renderers[settings] = Renderer(_worker_robot, settings)
 
 
@@ -87,6 +97,7 @@ class RenderPool:
         self.workers = default_workers() if workers is None else max(1, workers)
         self.chunk = chunk
         self._pool = None
+        self._tmp: tempfile.TemporaryDirectory | None = None
         self._local: dict[RenderSettings, Renderer] = {}
 
     def _local_renderer(self, settings: RenderSettings) -> Renderer:
@@ -98,31 +109,39 @@ class RenderPool:
                progress: Callable[[int, int], None] | None = None,
                settings: RenderSettings | None = None) -> list[np.ndarray]:
         """Images for ``jobs`` in order; ``progress(done, total)`` as chunks finish."""
+        return list(self.iter_render(jobs, progress, settings))
+
+    def iter_render(self, jobs: Sequence[Job],
+                    progress: Callable[[int, int], None] | None = None,
+                    settings: RenderSettings | None = None) -> Iterator[np.ndarray]:
+        """Images for ``jobs``, yielded in order as soon as they are ready, so the caller
+        can compose and write while the workers render on."""
         settings = settings or self.settings
         total = len(jobs)
         if self.workers == 1 or total <= self.chunk:
             renderer = self._local_renderer(settings)
-            out = []
             for i, (q, v) in enumerate(jobs):
-                out.append(renderer.render(q, v))
+                image = renderer.render(q, v)
                 if progress:
                     progress(i + 1, total)
-            return out
+                yield image
+            return
         self.start()
         chunks = [(settings, list(jobs[i:i + self.chunk])) for i in range(0, total, self.chunk)]
-        results: list[np.ndarray] = []
+        done = 0
         for images in self._pool.imap(_render_chunk, chunks):
-            results.extend(images)
+            done += len(images)
             if progress:
-                progress(len(results), total)
-        return results
+                progress(done, total)
+            yield from images
 
     def start(self) -> None:
         """Start the worker processes now (they load the robot while the caller works on);
         ``render`` starts them otherwise. Does nothing with one worker."""
         if self._pool is None and self.workers > 1:
             ctx = mp.get_context("spawn")
-            recipe = _robot_recipe(self.robot)
+            self._tmp = tempfile.TemporaryDirectory(prefix="crisp-render-")
+            recipe = _save_robot(self.robot, self._tmp.name)
             with _main_module_hidden():
                 self._pool = ctx.Pool(self.workers, initializer=_init,
                                       initargs=(recipe, self.settings))
@@ -132,6 +151,9 @@ class RenderPool:
         if pool is not None:
             pool.terminate()
             pool.join()
+        tmp, self._tmp = getattr(self, "_tmp", None), None
+        if tmp is not None:
+            tmp.cleanup()
         local, self._local = getattr(self, "_local", None) or {}, {}
         for renderer in local.values():
             renderer.close()
