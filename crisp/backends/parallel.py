@@ -22,6 +22,7 @@ import numpy as np
 
 from crisp.backends.camera import CameraView
 from crisp.backends.render import Renderer, RenderSettings
+from crisp.resource import Resource
 
 Job = tuple[np.ndarray, CameraView]
 
@@ -82,7 +83,7 @@ def _render_chunk(task: tuple[RenderSettings, list[Job]]) -> list[np.ndarray]:
     return [renderer.render(q, v) for q, v in chunk]
 
 
-class RenderPool:
+class RenderPool(Resource):
     """Renders batches of jobs in order, in parallel when there are several cores.
 
     A resource: call ``close()`` or use it as a context manager. With ``workers=1`` it
@@ -157,15 +158,3 @@ class RenderPool:
         local, self._local = getattr(self, "_local", None) or {}, {}
         for renderer in local.values():
             renderer.close()
-
-    def __enter__(self) -> RenderPool:
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self.close()
-
-    def __del__(self) -> None:
-        try:
-            self.close()
-        except Exception:
-            pass

@@ -21,6 +21,7 @@ import numpy as np
 
 from crisp.backends.camera import OBSERVER_ELEVATION, CameraView, fit_view, front_azimuth
 from crisp.errors import RenderError, UnknownNameError
+from crisp.resource import Resource
 
 #: Groups whose joints set the observer's framing (their reach must stay in view).
 _REACH_PARTS = ("arm", "head", "waist", "torso", "gripper")
@@ -135,7 +136,7 @@ def zoom_view(robot, body_names: list[str], poses: list[dict[str, float]], aspec
                     aspect=aspect, margin=1.25, min_extent=0.06)
 
 
-class Renderer:
+class Renderer(Resource):
     """Owns a MuJoCo offscreen context for one robot; use as a context manager.
 
     The robot's model is copied so that quality settings never leak into the caller's model.
@@ -190,15 +191,3 @@ class Renderer:
         renderer, self._renderer = getattr(self, "_renderer", None), None
         if renderer is not None:
             renderer.close()
-
-    def __enter__(self) -> Renderer:
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self.close()
-
-    def __del__(self) -> None:
-        try:
-            self.close()
-        except Exception:
-            pass

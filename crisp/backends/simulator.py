@@ -14,6 +14,7 @@ import attrs
 import numpy as np
 
 from crisp.backends.camera import CameraView
+from crisp.resource import Resource
 
 
 def _array(value) -> np.ndarray:
@@ -54,7 +55,7 @@ class Playback:
         return out
 
 
-class Simulator(abc.ABC):
+class Simulator(Resource):
     """Plays trajectories and renders states of one robot.
 
     Subclasses implement :meth:`play` and :meth:`render`; :meth:`zoom_view` and
@@ -87,11 +88,5 @@ class Simulator(abc.ABC):
         """A close view of the parts ``joints`` move, fitted over ``poses``."""
         return self.observer
 
-    def close(self) -> None:  # noqa: B027 - a no-op hook subclasses may override
-        """Release rendering resources (idempotent)."""
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self.close()
+    def close(self) -> None:
+        """Release rendering resources (idempotent); nothing to release by default."""
