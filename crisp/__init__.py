@@ -14,6 +14,7 @@ from crisp.backends.simulator import Playback, Simulator
 from crisp.backends.structured import aask_json, ask_json
 from crisp.backends.vlm import ImagePart, Message, Reply, Request, TextPart, VLMClient
 from crisp.behavior import Behavior
+from crisp.critics import Critic, Critique, Evaluation, KinematicCritic, Proposal
 from crisp.errors import (
     ArtifactError,
     BudgetExceeded,
@@ -57,13 +58,17 @@ __all__ = [
     "Budget",
     "BudgetExceeded",
     "Clip",
+    "Critic",
+    "Critique",
     "CrispError",
+    "Evaluation",
     "Follower",
     "ImagePart",
     "Joint",
     "JointCodeGenerator",
     "Keyframe",
     "KeyframeTime",
+    "KinematicCritic",
     "Ledger",
     "LedgerTotals",
     "LiteLLMClient",
@@ -79,6 +84,7 @@ __all__ = [
     "Planner",
     "Playback",
     "ProgramError",
+    "Proposal",
     "RecordingClient",
     "RenderError",
     "RenderSettings",

@@ -10,6 +10,7 @@ from typing import Any
 
 import attrs
 
+from crisp.critics.critic import Critique
 from crisp.errors import ArtifactError
 from crisp.motion import MotionProgram, Plan
 from crisp.profile import RobotProfile
@@ -46,6 +47,7 @@ class Behavior:
         video: path of ``video.mp4``.
         totals: ledger totals (calls, images, tokens, cost, time) per stage and per run.
         status: ``complete`` for a finished run.
+        critique: the pipeline critic's verdict (``critique.json``), or None without a critic.
     """
 
     run_dir: Path
@@ -57,6 +59,7 @@ class Behavior:
     video: Path
     totals: dict[str, Any]
     status: str = "complete"
+    critique: Critique | None = None
 
     @classmethod
     def load(cls, run_dir: str | Path) -> Behavior:
@@ -74,6 +77,8 @@ class Behavior:
                 video=run_dir / "video.mp4",
                 totals=run.get("totals", {}),
                 status=run.get("status", "unknown"),
+                critique=Critique.from_dict(json.loads((run_dir / "critique.json").read_text()))
+                if (run_dir / "critique.json").exists() else None,
             )
         except FileNotFoundError as err:
             raise ArtifactError(

@@ -34,7 +34,7 @@ SCRIPTS: dict[str, dict[str, Any]] = {
             ("Wave the left hand side to side three times with the wrist", 1.8, 3.8,
              ["left_wrist", "left_elbow"], {},
              [{"joint": "left_wrist", "amplitude": 0.6, "cycles": 3}]),
-            ("Lower the arm and face forward again", 3.8, 4.6,
+            ("Lower the arm and face forward again", 3.8, 5.0,
              ["left_shoulder_pitch", "left_shoulder_roll", "left_elbow", "torso_yaw", "head_pan"],
              {"left_shoulder_pitch": 0.1, "left_shoulder_roll": 0.15, "left_elbow": -0.3,
               "torso_yaw": 0.0, "head_pan": 0.0}, []),

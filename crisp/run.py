@@ -19,6 +19,7 @@ import attrs
 from crisp.backends.recording import RecordingClient
 from crisp.backends.render import RenderSettings
 from crisp.behavior import Behavior
+from crisp.critics.critic import Evaluation
 from crisp.errors import ArtifactError, CrispError
 from crisp.fileio import ensure_writable_dir, write_json_atomic
 from crisp.ledger import Ledger
@@ -215,9 +216,16 @@ class Run:
             "playback", render_program, robot, program, d, physics=p.config.physics,
             fps=p.config.fps, rate_hz=p.config.rate_hz, max_per_step=p.config.keyframes_per_step,
             simulator=sim, progress=lambda label: self._tick(label))
+        critique = None
+        if p.critic is not None:
+            evaluation = Evaluation(self.scenario, profile, plan, result.program,
+                                    result.trajectory, result.visual_log, result.safety)
+            critic = self._client_wrapped(p.critic)
+            critique = self._timed("evaluator", critic, evaluation)
+            write_json_atomic(d / "critique.json", critique.to_dict())
         return Behavior(run_dir=d, profile=profile, plan=plan, program=result.program,
                         trajectory=result.trajectory, visual_log=result.visual_log,
-                        video=result.video, totals={})
+                        video=result.video, totals={}, critique=critique)
 
 
 __all__ = ["Run", "Translation"]
