@@ -4,11 +4,11 @@ import json
 import numpy as np
 import pytest
 
+from crisp.backends.recording import RecordingClient
 from crisp.backends.scripted import ScriptedVLM
 from crisp.backends.structured import ask_json
 from crisp.backends.vlm import ImagePart, Message, Reply, Request
 from crisp.errors import ArtifactError, BudgetExceeded, CrispError, TransientModelError
-from crisp.backends.recording import RecordingClient
 from crisp.ledger import Budget, Ledger, LedgerTotals
 from crisp.secrets import REDACTED, scrub, scrub_obj
 

@@ -10,10 +10,10 @@ import pytest
 from fake_openai import FakeResponse, fake_server_fixture  # noqa: F401 (the fake_server fixture)
 
 from crisp.backends.litellm import LiteLLMClient, parse_retry_after
+from crisp.backends.recording import RecordingClient
 from crisp.backends.structured import ask_json
 from crisp.backends.vlm import ImagePart, Message, Request
 from crisp.errors import CrispError, ModelCallError, ModelOutputError, TransientModelError
-from crisp.backends.recording import RecordingClient
 from crisp.ledger import Ledger
 
 KEY = "sk-test-DONOTLEAK0123456789"
