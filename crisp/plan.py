@@ -25,10 +25,12 @@ class Step:
     1.0
     """
 
-    index: int = attrs.field(converter=lambda v: as_index(v, "step number"))
-    description: str = attrs.field()
-    start: float = attrs.field(converter=SECONDS)
-    end: float = attrs.field(converter=SECONDS)
+    index: int = attrs.field(converter=lambda v: as_index(v, "step number"),
+                             metadata={"doc": "the step number k, 1 for the first", "json": "step"})
+    description: str = attrs.field(metadata={"doc": "one clear movement of named body parts"})
+    start: float = attrs.field(converter=SECONDS,
+                               metadata={"doc": "start time in seconds from the beginning"})
+    end: float = attrs.field(converter=SECONDS, metadata={"doc": "end time in seconds"})
 
     @description.validator
     def _check_description(self, attribute: attrs.Attribute, value: Any) -> None:

@@ -1,4 +1,5 @@
-"""JSON Schema of one step's reply, generated from the program records."""
+"""JSON Schemas of the model replies that become records, generated from those records
+(the planner's timed steps, the codegen's step motions)."""
 
 from __future__ import annotations
 
@@ -9,6 +10,7 @@ import attrs
 
 from crisp.errors import ProgramError
 from crisp.motion import Oscillation, StepMotion
+from crisp.plan import Step
 
 
 def step_motion_schema(
@@ -67,4 +69,21 @@ def step_motion_schema(
         },
         "required": ["step", "targets", "oscillations"],
         "additionalProperties": False,
+    }
+
+
+def plan_steps_schema() -> dict[str, Any]:
+    """JSON Schema of the planner's reply ``{"steps": [...]}``, built from :class:`Step`."""
+    types = {"index": {"type": "integer", "minimum": 1}, "description": {"type": "string",
+             "minLength": 1}, "start": {"type": "number", "minimum": 0},
+             "end": {"type": "number", "exclusiveMinimum": 0}}
+    props = {}
+    for field in attrs.fields(Step):
+        key = field.metadata.get("json", field.name)
+        props[key] = {**types[field.name], "description": field.metadata.get("doc", field.name)}
+    return {
+        "type": "object",
+        "properties": {"steps": {"type": "array", "minItems": 1, "items": {
+            "type": "object", "properties": props, "required": list(props)}}},
+        "required": ["steps"],
     }

@@ -338,3 +338,18 @@ def test_every_program_step_fits_the_schema(program):
         reply = {k: v for k, v in s.to_dict().items() if k not in ("start", "end")}
         assert check.is_valid(reply)
         assert all(math.isfinite(v) for v in s.targets.values())
+
+
+def test_plan_step_dicts_fit_the_planner_reply_schema_built_from_the_record():
+    import jsonschema
+
+    from crisp.schema import plan_steps_schema
+
+    plan = Plan("wave", (Step(1, "turn", 0.0, 1.0), Step(2, "wave", 1.0, 3.0)))
+    schema = plan_steps_schema()
+    jsonschema.validate({"steps": plan.to_dict()["steps"]}, schema)
+    item = schema["properties"]["steps"]["items"]
+    assert sorted(item["required"]) == sorted(plan.to_dict()["steps"][0])
+    with pytest.raises(jsonschema.ValidationError):
+        jsonschema.validate({"steps": [{"step": 1, "description": "x", "start": "0", "end": 1}]},
+                            schema)

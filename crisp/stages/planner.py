@@ -10,6 +10,7 @@ from crisp.backends.vlm import Message, Request, VLMClient
 from crisp.errors import ProgramError
 from crisp.motion import Plan, Step
 from crisp.profile import RobotProfile
+from crisp.schema import plan_steps_schema
 from crisp.stages.common import ask_record, prompt
 
 TRANSLATE_SCHEMA = {
@@ -21,25 +22,7 @@ TRANSLATE_SCHEMA = {
     "required": ["human_response", "robot_action"],
 }
 
-STEPS_SCHEMA = {
-    "type": "object",
-    "properties": {
-        "steps": {
-            "type": "array", "minItems": 1,
-            "items": {
-                "type": "object",
-                "properties": {
-                    "step": {"type": "integer", "minimum": 1},
-                    "description": {"type": "string", "minLength": 1},
-                    "start": {"type": "number", "minimum": 0},
-                    "end": {"type": "number", "exclusiveMinimum": 0},
-                },
-                "required": ["step", "description", "start", "end"],
-            },
-        },
-    },
-    "required": ["steps"],
-}
+STEPS_SCHEMA = plan_steps_schema()
 
 
 def groups_text(profile: RobotProfile) -> str:
