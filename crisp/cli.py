@@ -57,7 +57,7 @@ def _cmd_robots(args: argparse.Namespace) -> int:
 
 
 def _cmd_inspect(args: argparse.Namespace) -> int:
-    from crisp.inspect import inspect_robot, joint_table
+    from crisp.inspect_cmd import inspect_robot, joint_table
 
     out = Path(args.out or f"crisp-out/inspect-{Path(str(args.robot)).name.rstrip('/')}")
     report = inspect_robot(args.robot, out, size=args.size, keyframe=args.keyframe,

@@ -12,7 +12,7 @@ from pathlib import Path
 import pytest
 from test_robot import BAD_XML, MESH_URDF, NO_JOINT_XML
 
-import crisp.inspect
+import crisp.inspect_cmd
 from crisp.cli import main
 from crisp.errors import RenderError
 from crisp.profile import RobotProfile
@@ -68,8 +68,8 @@ def test_inspect_tabletop_writes_a_complete_folder(capsys, tmp_path, robots):
 
 
 def test_inspect_keyframe_option(capsys, tmp_path, monkeypatch):
-    real = crisp.inspect.build_visual_dictionary
-    monkeypatch.setattr(crisp.inspect, "build_visual_dictionary",
+    real = crisp.inspect_cmd.build_visual_dictionary
+    monkeypatch.setattr(crisp.inspect_cmd, "build_visual_dictionary",
                         lambda *a, **k: real(*a, **{**k, "workers": 1}))  # no pool start-up
     code, _, _ = run(capsys, "inspect", "tabletop", "--keyframe", "home", "--out", str(tmp_path / "k"), *SIZE)
     assert code == 0
@@ -155,7 +155,7 @@ def test_a_failure_while_rendering_leaves_no_robot_json(capsys, monkeypatch, sta
     def broken(*args, **kwargs):
         raise RenderError("offscreen rendering failed (test)")
 
-    monkeypatch.setattr(crisp.inspect, "build_visual_dictionary", broken)
+    monkeypatch.setattr(crisp.inspect_cmd, "build_visual_dictionary", broken)
     code, _, err = run(capsys, "inspect", "tabletop", "--out", str(stale_out), *SIZE)
     assert code == 2 and "offscreen rendering failed (test)" in error_line(err)
     assert not (stale_out / "robot.json").exists()

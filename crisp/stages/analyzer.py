@@ -18,7 +18,7 @@ import attrs
 from crisp.backends.render import RenderSettings
 from crisp.backends.vlm import Message, Request, VLMClient
 from crisp.fileio import write_json_atomic
-from crisp.inspect import joint_table
+from crisp.inspect_cmd import joint_table
 from crisp.profile import RobotProfile
 from crisp.stages.common import ask_record, prompt
 from crisp.visual_dictionary import VisualDictionary, build_visual_dictionary
