@@ -18,21 +18,6 @@ from crisp.trajectory import Trajectory
 from crisp.visual_log import VisualLog
 
 
-def _local(path: str, local: Path) -> str:
-    """``local`` (the file inside this run directory) when it exists, else ``path``: the run
-    files hold absolute paths, which point elsewhere once a run directory is moved."""
-    return str(local) if path and local.is_file() else path
-
-
-def _rerooted(log: VisualLog, run_dir: Path) -> VisualLog:
-    frames = run_dir / "keyframes"
-    keyframes = tuple(attrs.evolve(k, full=_local(k.full, frames / Path(k.full).name),
-                                   zoom=_local(k.zoom, frames / Path(k.zoom).name))
-                      for k in log.keyframes)
-    return attrs.evolve(log, keyframes=keyframes,
-                        strip=_local(log.strip, run_dir / Path(log.strip).name))
-
-
 @attrs.frozen(eq=False)
 class Behavior:
     """A generated behaviour and everything about how it was made.
@@ -73,7 +58,7 @@ class Behavior:
                 plan=Plan.from_json((run_dir / "plan.json").read_text()),
                 program=MotionProgram.load(run_dir / "program.json"),
                 trajectory=Trajectory.from_json(run_dir / "trajectory.json"),
-                visual_log=_rerooted(VisualLog.load(run_dir / "visual_log.json"), run_dir),
+                visual_log=VisualLog.load(run_dir / "visual_log.json"),
                 video=run_dir / "video.mp4",
                 totals=run.get("totals", {}),
                 status=run.get("status", "unknown"),

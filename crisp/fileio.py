@@ -79,3 +79,21 @@ def ensure_writable_dir(path: str | os.PathLike[str]) -> Path:
             " folder you can write"
         ) from None
     return path
+
+
+def portable(path: str, folder: Path) -> str:
+    """``path`` relative to ``folder`` when it lies inside it (so a moved or copied run
+    directory still finds its files), else unchanged."""
+    if not path:
+        return path
+    try:
+        return str(Path(path).resolve().relative_to(Path(folder).resolve()))
+    except ValueError:
+        return path
+
+
+def resolved(path: str, folder: Path) -> str:
+    """The file a stored ``path`` names: relative ones are inside ``folder``."""
+    if not path or Path(path).is_absolute():
+        return path
+    return str(Path(folder) / path)

@@ -19,7 +19,7 @@ from crisp.backends.camera import CameraView
 from crisp.backends.parallel import RenderPool
 from crisp.backends.render import RenderSettings, observer_view, zoom_view
 from crisp.compose import contact_sheet, grid, label
-from crisp.fileio import write_json_atomic, write_png_atomic
+from crisp.fileio import portable, resolved, write_json_atomic, write_png_atomic
 from crisp.profile import Joint
 
 #: Fraction of the half-range shown on either side of the default (the paper's ±50 %).
@@ -81,11 +81,18 @@ class VisualDictionary:
         return attrs.asdict(self)
 
     def save(self, path: str | Path) -> None:
-        write_json_atomic(path, self.to_dict())
+        """Write the index; image paths inside its folder are stored relative to it."""
+        data = self.to_dict()
+        for e in data["entries"]:
+            e["image"] = portable(e["image"], Path(path).parent)
+        write_json_atomic(path, data)
 
     @classmethod
     def load(cls, path: str | Path) -> VisualDictionary:
-        return cls(**json.loads(Path(path).read_text()))
+        data = json.loads(Path(path).read_text())
+        for e in data["entries"]:
+            e["image"] = resolved(e["image"], Path(path).parent)
+        return cls(**data)
 
 
 def _fmt(value: float, unit: str) -> str:

@@ -14,7 +14,7 @@ import attrs
 import numpy as np
 
 from crisp.compose import grid, label, thumbnail
-from crisp.fileio import write_json_atomic, write_png_atomic
+from crisp.fileio import portable, resolved, write_json_atomic, write_png_atomic
 from crisp.keyframes import KeyframeTime, select_keyframes, temporal_samples
 
 MODES = ("keyframes", "temporal")
@@ -83,11 +83,22 @@ class VisualLog:
         return attrs.asdict(self)
 
     def save(self, path: str | Path) -> None:
-        write_json_atomic(path, self.to_dict())
+        """Write the log; image paths inside its folder are stored relative to it."""
+        folder = Path(path).parent
+        data = self.to_dict()
+        for k in data["keyframes"]:
+            k["full"], k["zoom"] = portable(k["full"], folder), portable(k["zoom"], folder)
+        data["strip"] = portable(data["strip"], folder)
+        write_json_atomic(path, data)
 
     @classmethod
     def load(cls, path: str | Path) -> VisualLog:
-        return cls(**json.loads(Path(path).read_text()))
+        folder = Path(path).parent
+        data = json.loads(Path(path).read_text())
+        for k in data["keyframes"]:
+            k["full"], k["zoom"] = resolved(k["full"], folder), resolved(k["zoom"], folder)
+        data["strip"] = resolved(data.get("strip", ""), folder)
+        return cls(**data)
 
 
 def _times(trajectory, program, mode: str, max_per_step: int, per_step: int) -> tuple[KeyframeTime, ...]:

@@ -76,7 +76,7 @@ class Analyzer:
         """D_visual in ``out_dir`` (copied from the cache when this robot was seen before)."""
         out_dir = Path(out_dir)
         if (out_dir / "visual_dictionary.json").exists():
-            return _rerooted(VisualDictionary.load(out_dir / "visual_dictionary.json"), out_dir)
+            return VisualDictionary.load(out_dir / "visual_dictionary.json")
         cached = None
         if self.cache_dir is not None:
             cached = Path(self.cache_dir) / "visual_dictionary" / _key(
@@ -92,16 +92,6 @@ class Analyzer:
         profile = self.morphology(robot.profile)
         dictionary = self.visual_dictionary(robot, out_dir, settings, pool, progress)
         return profile, dictionary
-
-
-def _rerooted(dictionary: VisualDictionary, out_dir: Path) -> VisualDictionary:
-    """The dictionary with its images in ``out_dir/joints``: the JSON holds absolute paths,
-    which point elsewhere once a run directory is moved or copied."""
-    entries = []
-    for e in dictionary.entries:
-        local = out_dir / "joints" / Path(e.image).name
-        entries.append(attrs.evolve(e, image=str(local)) if local.is_file() else e)
-    return attrs.evolve(dictionary, entries=tuple(entries))
 
 
 def _copy_dictionary(src: Path, dst: Path) -> VisualDictionary:
