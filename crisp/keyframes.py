@@ -16,7 +16,8 @@ import attrs
 import numpy as np
 
 from crisp.errors import ProgramError
-from crisp.motion import FrozenMap, MotionProgram, StepMotion, as_index, as_number, check_keys
+from crisp.motion import MotionProgram, StepMotion
+from crisp.records import FrozenMap, as_index, as_number, check_keys
 from crisp.trajectory import Trajectory
 
 REASONS = ("step-complete", "turning-point", "temporal-sample")

@@ -25,7 +25,9 @@ import attrs
 import numpy as np
 
 from crisp.errors import ProgramError
-from crisp.motion import MotionProgram, as_number, loads, write_text_atomic
+from crisp.fileio import write_text_atomic
+from crisp.motion import MotionProgram
+from crisp.records import as_number, loads
 
 BOUNDARY_SNAP_S = 1e-6
 """Grid points this close (s) to a step boundary are replaced by the boundary."""

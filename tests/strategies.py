@@ -4,8 +4,9 @@ from __future__ import annotations
 
 from hypothesis import strategies as st
 
-from crisp.motion import MAX_OSCILLATION_HZ, MotionProgram, Oscillation, Plan, Step, StepMotion
+from crisp.motion import MotionProgram, Oscillation, Plan, Step, StepMotion
 from crisp.profile import Follower, Joint, RobotProfile, Uncommandable
+from crisp.records import MAX_OSCILLATION_HZ
 
 # Real Unitree G1 (menagerie unitree_g1) hinge names and ranges, free joint skipped.
 G1_JOINTS = (
