@@ -33,7 +33,8 @@ sys.path.insert(0, str(ROOT / "tests"))
 from fake_openai import FakeOpenAI, FakeResponse  # noqa: E402
 
 from crisp.backends.images import encode_png, png_data_uri  # noqa: E402
-from crisp.backends.litellm import LiteLLMClient, import_litellm  # noqa: E402
+from crisp.backends.litellm import LiteLLMClient  # noqa: E402
+from crisp.backends.litellm_wire import import_litellm  # noqa: E402
 from crisp.backends.recording import RecordingClient  # noqa: E402
 from crisp.backends.structured import ask_json  # noqa: E402
 from crisp.backends.vlm import Message, Request  # noqa: E402

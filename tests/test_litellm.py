@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 from fake_openai import FakeResponse, fake_server_fixture  # noqa: F401 (the fake_server fixture)
 
-from crisp.backends.litellm import LiteLLMClient, parse_retry_after
+from crisp.backends.litellm import LiteLLMClient
+from crisp.backends.litellm_wire import parse_retry_after
 from crisp.backends.recording import RecordingClient
 from crisp.backends.structured import ask_json
 from crisp.backends.vlm import ImagePart, Message, Request

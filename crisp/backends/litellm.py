@@ -13,53 +13,14 @@ import random
 import threading
 import time
 import weakref
-from email.utils import parsedate_to_datetime
 from typing import Any
 
-from crisp.backends.images import png_data_uri
-from crisp.backends.structured import schema_prompt
-from crisp.backends.vlm import ImagePart, Message, Reply, Request, TextPart, VLMClient
+from crisp.backends.litellm_wire import classify_error, import_litellm, wire_messages
+from crisp.backends.vlm import Reply, Request, VLMClient
 from crisp.cache import ReplyCache, cache_key
 from crisp.errors import CrispError, ModelCallError, TransientModelError
-from crisp.secrets import scrub
 
 _NO_KEY = "crisp-no-key"  # sent to keyless local servers (Ollama, vLLM) that ignore it
-
-
-def import_litellm() -> Any:
-    """Import LiteLLM set up for offline use (local cost map, no telemetry)."""
-    os.environ.setdefault("LITELLM_LOCAL_MODEL_COST_MAP", "True")
-    import litellm
-
-    litellm.telemetry = False
-    litellm.suppress_debug_info = True
-    return litellm
-
-
-def parse_retry_after(headers: Any) -> float | None:
-    """Seconds to wait from ``retry-after-ms`` / ``Retry-After`` headers, or None.
-
-    >>> parse_retry_after({"retry-after": "3"}), parse_retry_after({"retry-after-ms": "250"})
-    (3.0, 0.25)
-    """
-    if not headers:
-        return None
-    try:
-        lower = {str(k).lower(): str(v) for k, v in dict(headers).items()}
-    except (TypeError, ValueError):
-        return None
-    try:
-        if "retry-after-ms" in lower:
-            return max(0.0, float(lower["retry-after-ms"]) / 1000.0)
-        if "retry-after" in lower:
-            value = lower["retry-after"].strip()
-            try:
-                return max(0.0, float(value))
-            except ValueError:
-                return max(0.0, parsedate_to_datetime(value).timestamp() - time.time())
-    except (TypeError, ValueError, OverflowError):
-        return None
-    return None
 
 
 class LiteLLMClient(VLMClient):
@@ -192,31 +153,6 @@ class LiteLLMClient(VLMClient):
 
     # -- request building -------------------------------------------------------------
 
-    def _wire_messages(self, request: Request, schema_in_prompt: bool) -> list[dict[str, Any]]:
-        messages = list(request.messages)
-        if schema_in_prompt:
-            hint = TextPart(schema_prompt(request.schema or {}))
-            users = [i for i, m in enumerate(messages) if m.role == "user"]
-            if users:
-                m = messages[users[-1]]
-                messages[users[-1]] = Message(m.role, m.parts + (hint,))
-            else:
-                messages.append(Message("user", [hint]))
-        wire = []
-        for m in messages:
-            if all(isinstance(p, TextPart) for p in m.parts):
-                wire.append({"role": m.role, "content": m.text})
-                continue
-            content = []
-            for p in m.parts:
-                if isinstance(p, ImagePart):
-                    url = {"url": png_data_uri(p.png), "detail": p.detail or self.image_detail}
-                    content.append({"type": "image_url", "image_url": url})
-                else:
-                    content.append({"type": "text", "text": p.text})
-            wire.append({"role": m.role, "content": content})
-        return wire
-
     def _prepare(self, request: Request) -> tuple[dict[str, Any], str | None, Reply | None]:
         if request.images and not self.supports_images:
             raise CrispError(
@@ -236,7 +172,8 @@ class LiteLLMClient(VLMClient):
         kwargs: dict[str, Any] = dict(self.params)
         kwargs.update(
             model=self._model,
-            messages=self._wire_messages(request, schema_in_prompt=mode == "prompt"),
+            messages=wire_messages(request, schema_in_prompt=mode == "prompt",
+                                   detail=self.image_detail),
             temperature=temperature,
             timeout=self.timeout,
             num_retries=0,  # crisp retries itself
@@ -278,44 +215,8 @@ class LiteLLMClient(VLMClient):
 
     def _classify(self, exc: Exception, request: Request, attempt: int) -> ModelCallError:
         """The crisp error for a failed attempt; a TransientModelError may be retried."""
-        litellm = import_litellm()
-        msg = scrub(str(exc)).replace("litellm.", "")[:600]
-        where = f"model '{self._model}' (stage '{request.stage}')"
-        if "Missing credentials" in msg or isinstance(
-            exc, litellm.AuthenticationError | litellm.PermissionDeniedError
-        ):
-            missing = self._missing_keys()
-            if missing and (self.api_base is None or isinstance(exc, litellm.AuthenticationError)):
-                return ModelCallError(
-                    f"{' / '.join(missing)} is not set for model '{self._model}'; export it "
-                    "in the environment (crisp never takes keys as arguments)"
-                )
-            return ModelCallError(
-                f"authentication failed for {where}: {msg}. Check the provider's API key "
-                "in the environment and that it may use this model"
-            )
-        if isinstance(exc, litellm.Timeout):
-            return TransientModelError(f"{where} timed out after {self.timeout} s: {msg}",
-                                       kind="timeout")
-        if isinstance(exc, litellm.RateLimitError):
-            headers = getattr(exc, "litellm_response_headers", None) or getattr(
-                getattr(exc, "response", None), "headers", None)
-            return TransientModelError(f"{where} is rate limited: {msg}", kind="rate_limit",
-                                       retry_after=parse_retry_after(headers))
-        if isinstance(exc, litellm.BadRequestError | litellm.NotFoundError
-                      | litellm.UnprocessableEntityError):
-            return ModelCallError(
-                f"{where} rejected the request (not retried): {msg}. Check the model name, "
-                "its image/schema support and the request's size"
-            )
-        if isinstance(exc, litellm.APIConnectionError):
-            return TransientModelError(f"cannot reach {where} at {self.api_base or 'provider'}:"
-                                       f" {msg}", kind="connection")
-        status = getattr(exc, "status_code", None)
-        if isinstance(exc, litellm.InternalServerError | litellm.ServiceUnavailableError
-                      | litellm.BadGatewayError) or (isinstance(status, int) and status >= 500):
-            return TransientModelError(f"{where} had a server error: {msg}", kind="server_error")
-        return ModelCallError(f"{where} failed: {type(exc).__name__}: {msg}")
+        return classify_error(exc, model=self._model, stage=request.stage, api_base=self.api_base,
+                              timeout=self.timeout, missing_keys=self._missing_keys)
 
     def _delay(self, error: ModelCallError, attempt: int) -> float | None:
         """Seconds to wait before the next attempt, or None to give up."""
