@@ -52,7 +52,7 @@ class VisualDictionary:
     """D_visual for one robot: an image per joint, all from the same observer camera.
 
     >>> from crisp.robot import Robot
-    >>> d = build_visual_dictionary(Robot.load("tabletop"), "/tmp/dv-doc", workers=1)
+    >>> d = build_visual_dictionary(Robot.load("tabletop"), "dv-doc", workers=1)
     >>> Path(d.entry("head_pan").image).exists()
     True
     """
