@@ -30,6 +30,7 @@ from crisp.records import (
     check_keys,
     check_timeline,
     fmt,
+    load_json_file,
     loads,
 )
 from crisp.step_motion import Clip, Oscillation, StepMotion
@@ -235,12 +236,7 @@ class MotionProgram:
     def load(cls, path: str | os.PathLike[str]) -> MotionProgram:
         """Read a program JSON file; every error names the file."""
         where = f"program file {os.fspath(path)}"
-        try:
-            with open(path, encoding="utf-8") as f:
-                text = f.read()
-        except OSError as e:
-            raise ProgramError(f"{where}: cannot read it ({e.strerror or e})") from None
-        data = loads(text, where)
+        data = load_json_file(path, "program")
         try:
             return cls.from_dict(data)
         except ProgramError as e:

@@ -159,3 +159,16 @@ class FrozenMap(Mapping[str, float]):
 
     def __repr__(self) -> str:
         return f"FrozenMap({self._data!r})"
+
+
+def load_json_file(path: Any, what: str) -> Any:
+    """The JSON in ``path``; unreadable files and bad JSON are ProgramErrors naming it."""
+    import os
+
+    where = f"{what} file {os.fspath(path)}"
+    try:
+        with open(path, encoding="utf-8") as f:
+            text = f.read()
+    except OSError as e:
+        raise ProgramError(f"{where}: cannot read it ({e.strerror or e})") from None
+    return loads(text, where)

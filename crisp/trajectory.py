@@ -27,7 +27,7 @@ import numpy as np
 from crisp.errors import ProgramError
 from crisp.fileio import write_text_atomic
 from crisp.motion import MotionProgram
-from crisp.records import as_number, loads
+from crisp.records import as_number, load_json_file, loads
 
 BOUNDARY_SNAP_S = 1e-6
 """Grid points this close (s) to a step boundary are replaced by the boundary."""
@@ -164,13 +164,9 @@ class Trajectory:
         if isinstance(source, str) and source.lstrip().startswith("{"):
             return cls.from_dict(loads(source, "trajectory"))
         where = f"trajectory file {os.fspath(source)}"
+        data = load_json_file(source, "trajectory")
         try:
-            with open(source, encoding="utf-8") as f:
-                text = f.read()
-        except OSError as e:
-            raise ProgramError(f"{where}: cannot read it ({e.strerror or e})") from None
-        try:
-            return cls.from_dict(loads(text, where))
+            return cls.from_dict(data)
         except ProgramError as e:
             raise ProgramError(f"{where}: {e}") from None
 
