@@ -1,10 +1,11 @@
 """Benchmark of the Robot Structure Analyzer and D_visual on the Unitree G1.
 
-1. Analyzer: ``Robot.load("unitree_g1")`` (compile the scene, analyze, settle on the floor).
-2. The full G1 visual dictionary, end to end as ``crisp inspect`` builds it: every joint of J,
-   3 configurations (default, default -/+ 50 % of the half-range), 2 views (observer, zoom),
-   480x360, the ``critic`` preset (shadows on), the default number of workers.
-   Goal: load + dictionary <= 10 s.
+1. Analyzer plus the full G1 visual dictionary, as ``crisp inspect`` runs them
+   (``inspect_robot``: render workers start while the robot is compiled and analysed): every
+   joint of J, 3 configurations (default, default -/+ 50 % of the half-range), 2 views
+   (observer, zoom), 480x360, the ``critic`` preset (shadows on), the default number of
+   workers. Goal: <= 10 s (the headline is the first of ``--repeat`` runs). Also measured
+   one after the other: ``Robot.load("unitree_g1")``, then the dictionary with a fresh pool.
 3. Where the time goes: the same work split into plan (cameras, qpos), pool start (spawned
    workers reload the robot and open a context), render, and compositing + PNG writing.
 4. Per-frame cost of the ``critic`` preset vs ``mujoco-default`` (4x MSAA, 4096 shadow map,
@@ -42,6 +43,7 @@ from crisp.backends.parallel import RenderPool, default_workers  # noqa: E402
 from crisp.backends.render import Renderer, RenderSettings, observer_view, zoom_view  # noqa: E402
 from crisp.compose import contact_sheet  # noqa: E402
 from crisp.fileio import write_png_atomic  # noqa: E402
+from crisp.inspect_cmd import inspect_robot  # noqa: E402
 from crisp.robot import Robot  # noqa: E402
 from crisp.visual_dictionary import SAMPLE_FRACTION, build_visual_dictionary, joint_image  # noqa: E402
 
@@ -164,6 +166,17 @@ def main() -> int:
     settings = RenderSettings.preset("critic", WIDTH, HEIGHT)
     load_before = os.getloadavg()
 
+    # As a user runs it (`crisp inspect`): workers start while the robot is compiled and
+    # analysed, then the dictionary; robot.json, morphology.txt and the images are written.
+    inspect_runs: list[float] = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for i in range(max(1, args.repeat)):
+            t0 = time.perf_counter()
+            inspect_robot(ROBOT, Path(tmp) / f"inspect{i}", size=(WIDTH, HEIGHT), workers=workers)
+            inspect_runs.append(time.perf_counter() - t0)
+    print(f"inspect (load + dictionary, overlapped): {[round(r, 2) for r in inspect_runs]} s",
+          flush=True)
+
     robot, t_load = timed(Robot.load, ROBOT)
     with tempfile.TemporaryDirectory() as tmp:
         runs: list[float] = []
@@ -184,17 +197,20 @@ def main() -> int:
         split = breakdown(robot, settings, workers, Path(tmp) / "split")
     init = renderer_init(robot, settings)
     frames = {p: per_frame(robot, p, args.frames) for p in ("critic", "mujoco-default")}
-    total = t_load + t_dict
+    total = inspect_runs[0]
     result = {
         "benchmark": "visual_dictionary",
         "robot": ROBOT,
-        "goal": {"load_plus_dictionary_s": GOAL_S, "met": total <= GOAL_S,
-                 "over_by_s": max(0.0, total - GOAL_S)},
+        "goal": {"load_plus_dictionary_s": GOAL_S, "measured_s": total,
+                 "measured_as": "first inspect_robot run (load and worker start overlapped)",
+                 "met": total <= GOAL_S, "over_by_s": max(0.0, total - GOAL_S)},
+        "inspect_runs_s": inspect_runs,
+        "sequential_load_plus_dictionary_s": t_load + t_dict,
         "load_s": t_load,
         "dictionary_s": t_dict,
         "dictionary_runs_s": runs,
         "best_load_plus_dictionary_s": t_load + min(runs),
-        "load_plus_dictionary_s": total,
+        "load_plus_dictionary_s": t_load + t_dict,
         "joints": n_joints,
         "images_rendered": renders,
         "panels": 6 * n_joints,
@@ -217,7 +233,8 @@ def main() -> int:
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(result, indent=2) + "\n")
-    print(json.dumps({k: result[k] for k in ("load_s", "dictionary_s", "dictionary_runs_s",
+    print(json.dumps({k: result[k] for k in ("inspect_runs_s", "load_s", "dictionary_s",
+                                            "dictionary_runs_s",
                                             "load_plus_dictionary_s", "images_per_s", "goal")},
                      indent=2))
     print("breakdown", json.dumps(split, indent=2))

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import attrs
 
+from crisp.backends.parallel import RenderPool
 from crisp.backends.render import RenderSettings
 from crisp.fileio import ensure_writable_dir, write_text_atomic
 from crisp.profile import RobotProfile
@@ -53,10 +54,13 @@ def inspect_robot(
     """
     out = ensure_writable_dir(out_dir)
     (out / "robot.json").unlink(missing_ok=True)
-    robot = Robot.load(source, keyframe=keyframe)
     settings = RenderSettings.preset("critic", *size)
-    dictionary = build_visual_dictionary(robot, out, settings=settings, progress=progress,
-                                         workers=workers)
+    with RenderPool(None, settings, workers=workers) as pool:
+        pool.start()  # the workers start up while this process compiles and analyses
+        robot = Robot.load(source, keyframe=keyframe)
+        pool.attach(robot)
+        dictionary = build_visual_dictionary(robot, out, settings=settings, progress=progress,
+                                             pool=pool)
     write_text_atomic(out / "morphology.txt", robot.profile.morphology + "\n")
     write_text_atomic(out / "robot.json", robot.profile.to_json() + "\n")
     return InspectReport(robot.profile, dictionary, out)

@@ -22,6 +22,7 @@ import numpy as np
 
 from crisp.backends.camera import CameraView
 from crisp.backends.render import Renderer, RenderSettings
+from crisp.errors import RenderError
 from crisp.resource import Resource
 
 Job = tuple[np.ndarray, CameraView]
@@ -61,13 +62,17 @@ def _save_robot(robot, folder: str) -> tuple:
     return (mjb, robot.profile.to_json(), robot.name, path)
 
 
-def _init(recipe: tuple, settings: RenderSettings) -> None:
+def _init(recipes, settings: RenderSettings) -> None:
+    """Worker start-up: imports first, then wait for the robot (the parent may still be
+    compiling it), then open the offscreen context."""
     global _worker_robot
     import mujoco
 
     from crisp.profile import RobotProfile
     from crisp.robot import Robot
 
+    recipe = recipes.get()
+    recipes.put(recipe)  # left for the next worker (a replacement for a dead one, too)
     mjb, profile_json, name, path = recipe
     _worker_robot = Robot(name=name, model=mujoco.MjModel.from_binary_path(mjb),
                           profile=RobotProfile.from_json(profile_json),
@@ -93,11 +98,13 @@ class RenderPool(Resource):
 
     def __init__(self, robot, settings: RenderSettings, workers: int | None = None,
                  chunk: int = 6) -> None:
-        self.robot = robot
+        self.robot = robot  # may be None until attach(): workers can start before the robot
+        self._recipes = None
         self.settings = settings
         self.workers = default_workers() if workers is None else max(1, workers)
         self.chunk = chunk
         self._pool = None
+        self._warm = False  # the workers have answered once (started up)
         self._tmp: tempfile.TemporaryDirectory | None = None
         self._local: dict[RenderSettings, Renderer] = {}
 
@@ -118,6 +125,8 @@ class RenderPool(Resource):
         """Images for ``jobs``, yielded in order as soon as they are ready, so the caller
         can compose and write while the workers render on."""
         settings = settings or self.settings
+        if self.robot is None:
+            raise RenderError("this RenderPool has no robot yet; call attach(robot) first")
         total = len(jobs)
         if self.workers == 1 or total <= self.chunk:
             renderer = self._local_renderer(settings)
@@ -129,8 +138,21 @@ class RenderPool(Resource):
             return
         self.start()
         chunks = [(settings, list(jobs[i:i + self.chunk])) for i in range(0, total, self.chunk)]
+        # While fresh workers are still starting (~1 s for G1), this process renders the
+        # first chunk itself instead of waiting idle.
+        local = chunks[:1] if not self._warm and len(chunks) > 2 else []
+        remote = self._pool.imap(_render_chunk, chunks[len(local):])
         done = 0
-        for images in self._pool.imap(_render_chunk, chunks):
+        for _, chunk_jobs in local:
+            renderer = self._local_renderer(settings)
+            for q, v in chunk_jobs:
+                image = renderer.render(q, v)
+                done += 1
+                if progress:
+                    progress(done, total)
+                yield image
+        for images in remote:
+            self._warm = True
             done += len(images)
             if progress:
                 progress(done, total)
@@ -141,11 +163,19 @@ class RenderPool(Resource):
         ``render`` starts them otherwise. Does nothing with one worker."""
         if self._pool is None and self.workers > 1:
             ctx = mp.get_context("spawn")
-            self._tmp = tempfile.TemporaryDirectory(prefix="crisp-render-")
-            recipe = _save_robot(self.robot, self._tmp.name)
+            self._recipes = ctx.Queue()
             with _main_module_hidden():
                 self._pool = ctx.Pool(self.workers, initializer=_init,
-                                      initargs=(recipe, self.settings))
+                                      initargs=(self._recipes, self.settings))
+            if self.robot is not None:
+                self.attach(self.robot)
+
+    def attach(self, robot) -> None:
+        """Hand ``robot`` to the workers (started early with ``RenderPool(None, ...)``)."""
+        self.robot = robot
+        if self._pool is not None and self._tmp is None:
+            self._tmp = tempfile.TemporaryDirectory(prefix="crisp-render-")
+            self._recipes.put(_save_robot(robot, self._tmp.name))
 
     def close(self) -> None:
         pool, self._pool = getattr(self, "_pool", None), None
