@@ -43,3 +43,21 @@ def test_a_flat_script_without_a_main_guard_renders_with_workers(tmp_path):
                           timeout=180, cwd=tmp_path)
     assert done.returncode == 0, done.stderr[-2000:]
     assert done.stdout.count("rendered 4") == 1
+
+
+def test_workers_can_start_before_the_robot_is_loaded(robots):
+    import pytest
+
+    from crisp.backends.render import observer_view
+    from crisp.errors import RenderError
+
+    settings = RenderSettings.preset("video", 64, 48)
+    with RenderPool(None, settings, workers=2, chunk=1) as pool:
+        pool.start()
+        with pytest.raises(RenderError, match="attach"):
+            pool.render([])
+        robot = robots("tabletop")
+        pool.attach(robot)
+        view = observer_view(robot, settings.aspect)
+        images = pool.render([(robot.qpos(), view)] * 4)
+    assert len(images) == 4 and images[0].shape == (48, 64, 3) and images[0].std() > 5
