@@ -264,3 +264,24 @@ def test_good_reply_helper_matches_the_demo(profile):
     client = scripted()
     Planner(client).plan(SCENARIO, profile)
     assert good_reply(client.history[0]) == TABLETOP["translation"]
+
+
+def test_the_visual_dictionary_cache_is_not_reused_after_the_robot_file_changes(tmp_path):
+    import shutil
+
+    from crisp import Robot
+    from crisp.backends.render import RenderSettings
+    from crisp.robot import builtin_path
+    from crisp.stages.analyzer import Analyzer
+
+    mjcf = tmp_path / "bot.xml"
+    shutil.copyfile(builtin_path("tabletop"), mjcf)
+    analyzer = Analyzer(cache_dir=tmp_path / "cache")
+    settings = RenderSettings.preset("video", 64, 48)
+    analyzer.visual_dictionary(Robot.load(mjcf), tmp_path / "a", settings)
+    analyzer.visual_dictionary(Robot.load(mjcf), tmp_path / "b", settings)
+    assert len(list((tmp_path / "cache" / "visual_dictionary").iterdir())) == 1  # reused
+
+    mjcf.write_text(mjcf.read_text().replace('rgba="0.95 0.60 0.25 1"', 'rgba="0.1 0.8 0.2 1"'))
+    analyzer.visual_dictionary(Robot.load(mjcf), tmp_path / "c", settings)
+    assert len(list((tmp_path / "cache" / "visual_dictionary").iterdir())) == 2  # rebuilt

@@ -80,7 +80,7 @@ class Analyzer:
         cached = None
         if self.cache_dir is not None:
             cached = Path(self.cache_dir) / "visual_dictionary" / _key(
-                robot.profile.to_json(), json.dumps(attrs.asdict(settings)))
+                robot.profile.to_json(), json.dumps(attrs.asdict(settings)), _file_stamp(robot))
             if (cached / "visual_dictionary.json").exists():
                 return _copy_dictionary(cached, out_dir)
         built = build_visual_dictionary(robot, cached or out_dir, settings=settings, pool=pool,
@@ -92,6 +92,16 @@ class Analyzer:
         profile = self.morphology(robot.profile)
         dictionary = self.visual_dictionary(robot, out_dir, settings, pool, progress)
         return profile, dictionary
+
+
+def _file_stamp(robot) -> str:
+    """Size and modification time of the robot's file: an edited MJCF (a new colour, a
+    moved camera) must not reuse images rendered from the old one."""
+    try:
+        stat = Path(robot.path).stat()
+    except (TypeError, OSError):
+        return ""
+    return f"{robot.path}:{stat.st_size}:{stat.st_mtime_ns}"
 
 
 def _copy_dictionary(src: Path, dst: Path) -> VisualDictionary:
