@@ -40,19 +40,26 @@ def body_name(model: mujoco.MjModel, b: int) -> str:
     return name_of(model, mujoco.mjtObj.mjOBJ_BODY, b, "body")
 
 
+def actuator_joints(model: mujoco.MjModel, a: int) -> list[tuple[int, float]]:
+    """(joint id, coefficient) pairs actuator ``a`` drives: its joint (coefficient 1), or
+    the joints of its fixed tendon with their tendon coefficients; [] otherwise."""
+    trn, target = int(model.actuator_trntype[a]), int(model.actuator_trnid[a, 0])
+    if trn in (int(mujoco.mjtTrn.mjTRN_JOINT), int(mujoco.mjtTrn.mjTRN_JOINTINPARENT)):
+        return [(target, 1.0)]
+    if trn == int(mujoco.mjtTrn.mjTRN_TENDON):
+        start, count = model.tendon_adr[target], model.tendon_num[target]
+        return [(int(model.wrap_objid[w]), float(model.wrap_prm[w]))
+                for w in range(start, start + count)
+                if int(model.wrap_type[w]) == int(mujoco.mjtWrap.mjWRAP_JOINT)]
+    return []
+
+
 def _actuated_joints(model: mujoco.MjModel) -> dict[int, int]:
     """joint id -> id of the first actuator driving it (joint or fixed-tendon transmission)."""
     driven: dict[int, int] = {}
     for a in range(model.nu):
-        trn = int(model.actuator_trntype[a])
-        target = int(model.actuator_trnid[a, 0])
-        if trn in (int(mujoco.mjtTrn.mjTRN_JOINT), int(mujoco.mjtTrn.mjTRN_JOINTINPARENT)):
-            driven.setdefault(target, a)
-        elif trn == int(mujoco.mjtTrn.mjTRN_TENDON):
-            start, count = model.tendon_adr[target], model.tendon_num[target]
-            for w in range(start, start + count):
-                if int(model.wrap_type[w]) == int(mujoco.mjtWrap.mjWRAP_JOINT):
-                    driven.setdefault(int(model.wrap_objid[w]), a)
+        for j, _ in actuator_joints(model, a):
+            driven.setdefault(j, a)
     return driven
 
 
@@ -61,7 +68,7 @@ def _is_velocity_actuator(model: mujoco.MjModel, a: int) -> bool:
     return float(model.actuator_biasprm[a, 1]) == 0.0 and float(model.actuator_biasprm[a, 2]) != 0.0
 
 
-def _is_position_actuator(model: mujoco.MjModel, a: int) -> bool:
+def is_position_actuator(model: mujoco.MjModel, a: int) -> bool:
     return float(model.actuator_biasprm[a, 1]) != 0.0
 
 
@@ -117,17 +124,11 @@ def default_qpos(model: mujoco.MjModel, key: int) -> np.ndarray:
         return qpos
     ctrl = model.key_ctrl[key]
     for a in range(model.nu):
-        if not _is_position_actuator(model, a):
-            continue
-        trn, target = int(model.actuator_trntype[a]), int(model.actuator_trnid[a, 0])
-        if trn == int(mujoco.mjtTrn.mjTRN_JOINT):
-            qpos[model.jnt_qposadr[target]] = ctrl[a]
-        elif trn == int(mujoco.mjtTrn.mjTRN_TENDON):
-            start, count = model.tendon_adr[target], model.tendon_num[target]
-            coefs = [float(model.wrap_prm[w]) for w in range(start, start + count)]
-            share = float(ctrl[a]) / max(sum(coefs), 1e-9)
-            for w in range(start, start + count):
-                qpos[model.jnt_qposadr[int(model.wrap_objid[w])]] = share
+        joints = actuator_joints(model, a) if is_position_actuator(model, a) else []
+        if joints:  # a tendon's length is shared equally by its joints
+            share = float(ctrl[a]) / max(sum(coef for _, coef in joints), 1e-9)
+            for j, _ in joints:
+                qpos[model.jnt_qposadr[j]] = share
     return qpos
 
 
@@ -225,7 +226,7 @@ def analyze(
         if limited:
             lower, upper = (float(v) for v in model.jnt_range[j])
             limit_source = "range"
-        elif act >= 0 and model.actuator_ctrllimited[act] and _is_position_actuator(model, act):
+        elif act >= 0 and model.actuator_ctrllimited[act] and is_position_actuator(model, act):
             lower, upper = (float(v) for v in model.actuator_ctrlrange[act])
             limit_source = "ctrlrange"
         else:

@@ -13,6 +13,7 @@ from collections.abc import Callable, Sequence
 import mujoco
 import numpy as np
 
+from crisp.analysis import actuator_joints, is_position_actuator
 from crisp.backends.camera import CameraView
 from crisp.backends.parallel import RenderPool
 from crisp.backends.render import RenderSettings, observer_view, zoom_view
@@ -85,21 +86,15 @@ class MujocoSimulator(Simulator):
         followers = {f.name: f for f in profile.followers}
         drives = []
         for a in range(model.nu):
-            if float(model.actuator_biasprm[a, 1]) == 0.0:
-                continue  # not a position servo
-            trn, target = int(model.actuator_trntype[a]), int(model.actuator_trnid[a, 0])
-            if trn == int(mujoco.mjtTrn.mjTRN_JOINT):
-                name = model.joint(target).name
-                drives.append((a, followers[name].leader if name in followers else name, 1.0))
-            elif trn == int(mujoco.mjtTrn.mjTRN_TENDON):
-                start, count = model.tendon_adr[target], model.tendon_num[target]
-                joints = [model.joint(int(model.wrap_objid[w])).name for w in range(start, start + count)]
-                leader = next((followers[j].leader for j in joints if j in followers), joints[0])
-                total = 0.0
-                for w, j in zip(range(start, start + count), joints, strict=True):
-                    ratio = followers[j].ratio if j in followers else 1.0
-                    total += float(model.wrap_prm[w]) * ratio
-                drives.append((a, leader, total))
+            joints = actuator_joints(model, a) if is_position_actuator(model, a) else []
+            if not joints:
+                continue
+            names = [model.joint(j).name for j, _ in joints]
+            leader = next((followers[n].leader for n in names if n in followers), names[0])
+            # ctrl = sum of coef * q over the driven joints, each q = ratio * q_leader
+            scale = sum(coef * (followers[n].ratio if n in followers else 1.0)
+                        for n, (_, coef) in zip(names, joints, strict=True))
+            drives.append((a, leader, scale))
         return drives
 
     # -- rendering ----------------------------------------------------------------------
