@@ -99,7 +99,7 @@ def _couplings(model: mujoco.MjModel) -> dict[int, tuple[int, float, float]]:
     return resolved
 
 
-def _keyframe_index(model: mujoco.MjModel, keyframe: str | None) -> int:
+def keyframe_index(model: mujoco.MjModel, keyframe: str | None) -> int:
     names = [name_of(model, mujoco.mjtObj.mjOBJ_KEY, k, "key") for k in range(model.nkey)]
     if keyframe:
         if keyframe not in names:
@@ -180,7 +180,7 @@ def analyze(
     warnings: list[str] = []
     driven = _actuated_joints(model)
     couplings = _couplings(model)
-    key = _keyframe_index(model, keyframe)
+    key = keyframe_index(model, keyframe)
     qpos = default_qpos(model, key)
 
     if model.nu > 0:

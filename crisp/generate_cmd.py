@@ -67,24 +67,20 @@ def _recorded_models(args: argparse.Namespace) -> dict:
         return {}
 
 
-def _model_for(args: argparse.Namespace) -> str:
-    """--model, else on --resume the model the run was started with, else gpt-4o."""
-    return args.model or _recorded_models(args).get("planner") or "gpt-4o"
-
-
-def _codegen_model_for(args: argparse.Namespace, planner: str) -> str | None:
-    if args.codegen_model:
-        return args.codegen_model
-    recorded = _recorded_models(args).get("codegen")
-    return recorded if recorded and recorded != planner else None
+def _models_for(args: argparse.Namespace) -> tuple[str, str | None]:
+    """(planner, codegen) models: the flags, else on --resume the run's own, else gpt-4o."""
+    recorded = _recorded_models(args)
+    planner = args.model or recorded.get("planner") or "gpt-4o"
+    codegen = args.codegen_model or recorded.get("codegen")
+    return planner, codegen if codegen and codegen != planner else None
 
 
 def run_generate(args: argparse.Namespace) -> int:
     from crisp.pipeline import Pipeline
 
-    model = _model_for(args)
+    model, codegen_model = _models_for(args)
     pipeline = Pipeline.from_model(model, api_base=args.api_base,
-                                   codegen_model=_codegen_model_for(args, model), config=_config(args),
+                                   codegen_model=codegen_model, config=_config(args),
                                    reply_cache=not args.no_cache, refresh=args.refresh)
     progress = StageProgress()
     if args.resume:

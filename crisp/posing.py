@@ -6,7 +6,7 @@ import attrs
 import mujoco
 import numpy as np
 
-from crisp.analysis import _keyframe_index, default_qpos
+from crisp.analysis import default_qpos, keyframe_index
 from crisp.profile import RobotProfile
 
 
@@ -24,7 +24,7 @@ def _free_adr(model: mujoco.MjModel, body: str) -> int:
 
 def base_qpos(model: mujoco.MjModel, profile: RobotProfile) -> np.ndarray:
     """qpos of the default pose before any joint value is applied (keyframe or qpos0)."""
-    key = _keyframe_index(model, profile.keyframe or None)
+    key = keyframe_index(model, profile.keyframe or None)
     qpos = default_qpos(model, key)
     if profile.floating_base and profile.base_pose:
         adr = _free_adr(model, profile.base_body)

@@ -124,7 +124,7 @@ class Run:
         return run
 
     def save(self) -> None:
-        self.record["totals"] = self.ledger.totals().to_dict() if hasattr(self, "ledger") else {}
+        self.record["totals"] = self.ledger.totals().to_dict()
         write_json_atomic(self.dir / "run.json", self.record)
 
     def _tick(self, stage: str):
