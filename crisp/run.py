@@ -27,7 +27,6 @@ from crisp.motion import MotionProgram, Plan
 from crisp.render_cmd import render_program
 from crisp.robot import Robot
 from crisp.stages.common import with_client
-from crisp.stages.planner import Translation
 
 
 def _versions() -> dict[str, str]:
@@ -228,4 +227,4 @@ class Run:
                         video=result.video, totals={}, critique=critique)
 
 
-__all__ = ["Run", "Translation"]
+__all__ = ["Run"]
