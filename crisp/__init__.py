@@ -5,7 +5,16 @@
 ('head_pan', 'head_tilt')
 """
 
-from crisp.backends.litellm import LiteLLMClient
+import os as _os
+import sys as _sys
+
+# MuJoCo picks its OpenGL platform when it is first imported; without a choice it takes GLFW,
+# which needs a display. crisp renders offscreen, so on Linux it defaults to EGL (headless,
+# GPU or Mesa) unless the user chose otherwise. This must run before mujoco is imported.
+if _sys.platform.startswith("linux"):
+    _os.environ.setdefault("MUJOCO_GL", "egl")
+
+from crisp.backends.litellm import LiteLLMClient  # noqa: E402
 from crisp.backends.mujoco import MujocoSimulator
 from crisp.backends.recording import RecordingClient
 from crisp.backends.render import Renderer, RenderSettings

@@ -215,3 +215,20 @@ def test_every_full_view_of_a_robot_uses_its_one_observer(robots, renderers):
             for b in range(1, model.nbody):
                 col, row = r.observer.project(data.xpos[b], fovy, W, H)
                 assert -1 <= col <= W + 1 and -1 <= row <= H + 1
+
+
+def test_rendering_works_without_mujoco_gl_set(tmp_path):
+    # a user's shell on a headless machine: crisp must choose EGL before mujoco is imported
+    import os
+    import subprocess
+    import sys
+
+    env = {k: v for k, v in os.environ.items() if k != "MUJOCO_GL"}
+    code = ("from crisp import Robot, Renderer, RenderSettings\n"
+            "r = Robot.load('tabletop')\n"
+            "with Renderer(r, RenderSettings.preset('video', 64, 48)) as R:\n"
+            "    print(R.render(r.qpos(), R.observer).std() > 5)\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env,
+                         cwd=tmp_path, timeout=120)
+    assert out.returncode == 0, out.stderr[-1500:]
+    assert out.stdout.strip() == "True"

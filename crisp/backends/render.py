@@ -13,7 +13,6 @@ On CPU (Mesa llvmpipe) MuJoCo's defaults (4x MSAA, 4096 shadow map, reflections)
 from __future__ import annotations
 
 import copy
-import os
 
 import attrs
 import mujoco
@@ -146,7 +145,6 @@ class Renderer(Resource):
         self._renderer = None
         self.robot = robot
         self.settings = settings or RenderSettings.preset("critic")
-        os.environ.setdefault("MUJOCO_GL", "egl")
         model = copy.copy(robot.model)
         s = self.settings
         model.vis.global_.offwidth = max(int(model.vis.global_.offwidth), s.width)
