@@ -232,3 +232,14 @@ def test_rendering_works_without_mujoco_gl_set(tmp_path):
                          cwd=tmp_path, timeout=120)
     assert out.returncode == 0, out.stderr[-1500:]
     assert out.stdout.strip() == "True"
+
+
+def test_fit_view_keeps_points_on_the_view_axis_in_front_of_the_camera():
+    # two points one behind the other along the viewing direction (found by hypothesis)
+    pts = np.array([(0.0, 1.0, 0.0), (1.0, 1.0, 0.0)])
+    view = fit_view(pts, azimuth=0.0, elevation=0.0, fovy_deg=45.0, aspect=4 / 3)
+    for p in pts:
+        depth = float((p - view.position()) @ (np.asarray(view.lookat) - view.position()))
+        assert depth > 0
+        col, row = view.project(p, 45.0, 400, 300)
+        assert 0 <= col <= 400 and 0 <= row <= 300

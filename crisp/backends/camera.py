@@ -12,6 +12,8 @@ import attrs
 import mujoco
 import numpy as np
 
+#: Closest distance (m) from the camera at which a framed point may lie (near clipping).
+NEAR_M = 0.05
 #: Elevation of the observer: a person standing in front, looking slightly down.
 OBSERVER_ELEVATION = -12.0
 
@@ -97,7 +99,10 @@ def fit_view(
     # it is in frame when |y| * margin <= (distance + z) * tan
     need_v = np.abs(y) * margin / tan_v - depth
     need_h = np.abs(x) * margin / tan_h - depth
-    distance = float(max(need_v.max(), need_h.max(), min_extent * margin / tan_v, 0.05))
+    # and it must lie in front of the camera, past the near clipping plane
+    need_front = NEAR_M - depth
+    distance = float(max(need_v.max(), need_h.max(), need_front.max(),
+                         min_extent * margin / tan_v, 0.05))
     return CameraView(lookat=center, distance=distance, azimuth=azimuth, elevation=elevation)
 
 
